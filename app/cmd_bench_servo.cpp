@@ -1,4 +1,5 @@
 // hapticam bench servo [--seconds N] [--json] [--part PART] [--busy T] [--spin-margin US]
+//                     [--fixed-margin] [--cpu N]
 // 60 s (default) of simulated operation in real time: the simulated operator traces a raster of
 // drop-cut CL points over a 140k-triangle part (gen:mould:140000) on the simulated pen, the
 // servo thread renders the proxy on the CL surface at 1 kHz, the scene worker refreshes the
@@ -59,9 +60,14 @@ int runBenchServo(Args& a) {
   const long busy = a.integer("busy", 1);
   hc::ServoConfig sc;
   sc.spinMargin_us = a.number("spin-margin", sc.spinMargin_us);
+  if (a.flag("fixed-margin")) sc.adaptiveMargin = false;
+  const long cpu = a.integer("cpu", -1);
   const bool json = a.flag("json");
   a.finish();
   if (!(seconds > 0 && seconds <= 3600)) throw InputError("argument", "--seconds must be in (0, 3600]");
+  if (cpu < -1 || cpu >= long(std::max(1u, std::thread::hardware_concurrency())))
+    throw InputError("argument", "--cpu must be -1 (any) or a CPU number below " + std::to_string(std::thread::hardware_concurrency()));
+  sc.cpu = int(cpu);
   if (busy < 0 || busy > 64) throw InputError("argument", "--busy must be 0..64");
   if (!(sc.spinMargin_us >= 0 && sc.spinMargin_us <= 1000)) throw InputError("argument", "--spin-margin must be 0..1000 us");
 
@@ -151,6 +157,15 @@ int runBenchServo(Args& a) {
     j["over_limit_forces"] = audit->overLimit();
     j["max_force_n"] = audit->maxForce();
     j["hardware_threads"] = std::thread::hardware_concurrency();
+    j["adaptive_margin"] = sc.adaptiveMargin;
+    j["spin_margin_min_us"] = sc.spinMargin_us;
+    j["spin_margin_max_used_us"] = st.maxSpinMargin_us;
+    j["wake_latency_p99_us"] = st.wakeLatencyQuantile_us(0.99);
+    j["wake_latency_p999_us"] = st.wakeLatencyQuantile_us(0.999);
+    j["wake_latency_max_us"] = st.maxWakeLatency_us;
+    j["cpu"] = cpu;
+    j["pinned"] = servo.pinned();
+    j["memory_locked"] = servo.memoryLocked();
     std::cout << j.dump(2) << "\n";
     return 0;
   }
@@ -170,12 +185,18 @@ int runBenchServo(Args& a) {
               (unsigned long long)audit->writes(), (unsigned long long)audit->nonFinite(), spec.maxForce_N,
               (unsigned long long)audit->overLimit(), audit->maxForce(), (unsigned long long)worker.refreshes(),
               (unsigned long long)busyQueries.load());
+  std::printf("sleep: %s margin (min %.0f us, largest used %.0f us); wake-up latency p99 %.0f us, p99.9 %.0f us, "
+              "max %.0f us; cpu %s; memory %s\n",
+              sc.adaptiveMargin ? "adaptive" : "fixed", sc.spinMargin_us, sc.adaptiveMargin ? st.maxSpinMargin_us : sc.spinMargin_us,
+              st.wakeLatencyQuantile_us(0.99), st.wakeLatencyQuantile_us(0.999), st.maxWakeLatency_us,
+              cpu < 0 ? "any" : (std::to_string(cpu) + (servo.pinned() ? " (pinned)" : " (pin refused)")).c_str(),
+              servo.memoryLocked() ? "locked" : "not locked");
   std::printf("period-error histogram:\n%s", st.histogramText().c_str());
   return 0;
 }
 
 hc::app::CommandRegistrar s_reg{{"bench servo", "60 s of the 1 kHz servo loop over a 140k-triangle part, with a busy thread",
-                                 "bench servo [--seconds N] [--json] [--part PART] [--busy T] [--spin-margin US]",
+                                 "bench servo [--seconds N] [--json] [--part PART] [--busy T] [--spin-margin US] [--fixed-margin] [--cpu N]",
                                  runBenchServo}};
 
 } // namespace

@@ -4,6 +4,7 @@
 #include <ctime>
 #include <pthread.h>
 #include <sched.h>
+#include <sys/mman.h>
 
 namespace hc {
 
@@ -30,6 +31,35 @@ Vec3 clampNorm(const Vec3& v, double maxNorm) {
 }
 
 } // namespace
+
+SpinMarginRule::SpinMarginRule(const ServoConfig& cfg) : m_adaptive(cfg.adaptiveMargin) {
+  const double period = 1.0 / cfg.rate_hz;
+  m_period = period;
+  m_min = std::clamp(cfg.spinMargin_us * 1e-6, 0.0, period);
+  m_max = std::max(m_min, std::clamp(cfg.maxSpinFraction, 0.0, 1.0) * period);
+  m_pad = std::max(0.0, cfg.marginPad_us) * 1e-6;
+  // Per-tick decay of the latency peak: half of it is forgotten every marginHalfLife_s.
+  m_decay = std::pow(0.5, period / std::max(period, cfg.marginHalfLife_s));
+  m_margin = m_min;
+}
+
+double SpinMarginRule::settle() {
+  if (m_adaptive) m_margin = std::clamp(m_peak + m_pad, m_min, m_max);
+  return m_margin;
+}
+
+double SpinMarginRule::update(double latency_s) {
+  // A stall longer than a period (the whole machine descheduled) says nothing about the timer:
+  // it counts as one period, so the peak decays back within seconds.
+  const double l = std::isfinite(latency_s) ? std::clamp(latency_s, 0.0, m_period) : 0.0;
+  m_peak = std::max(l, m_peak * m_decay);
+  return settle();
+}
+
+double SpinMarginRule::idle() {
+  m_peak *= m_decay;
+  return settle();
+}
 
 ServoLoop::ServoLoop(HapticDevicePtr device, const ServoConfig& config)
     : m_device(std::move(device)), m_cfg(config), m_emptySet(std::make_unique<LocalTriangleSet>()),
@@ -66,18 +96,40 @@ void ServoLoop::stepOnce(double dt_s) {
 
 void ServoLoop::run() {
   pthread_setname_np(pthread_self(), "hc-servo");
+  if (m_cfg.lockMemory) m_memoryLocked = mlockall(MCL_CURRENT) == 0;
+  {
+    // Touch the stack the tick will use, so its first use is not a page fault.
+    volatile char stackPages[64 * 1024];
+    for (size_t i = 0; i < sizeof(stackPages); i += 4096) stackPages[i] = 0;
+  }
+  if (m_cfg.cpu >= 0 && m_cfg.cpu < CPU_SETSIZE) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(m_cfg.cpu, &set);
+    m_pinned = pthread_setaffinity_np(pthread_self(), sizeof(set), &set) == 0;
+  }
   if (m_cfg.realtimePriority) {
     sched_param sp{};
     sp.sched_priority = std::max(1, sched_get_priority_max(SCHED_FIFO) - 10);
     m_realtime = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
   }
   const double period = 1.0 / m_cfg.rate_hz;
-  const double margin = m_cfg.spinMargin_us * 1e-6;
+  SpinMarginRule marginRule(m_cfg);
+  m_margin_s = marginRule.margin_s();
   double next = nowSeconds() + period;
   double lastStart = -1;
   double firstStart = 0;
   while (!m_stop.load(std::memory_order_relaxed)) {
-    if (next - nowSeconds() > margin) sleepUntil(next - margin);
+    const double wakeAt = next - m_margin_s;
+    if (wakeAt > nowSeconds()) {
+      sleepUntil(wakeAt);
+      const double latency = nowSeconds() - wakeAt;
+      m_stats.addWakeLatency(latency * 1e6);
+      m_margin_s = marginRule.update(latency);
+    } else {
+      m_margin_s = marginRule.idle();
+    }
+    m_stats.maxSpinMargin_us = std::max(m_stats.maxSpinMargin_us, m_margin_s * 1e6);
     double start = nowSeconds();
     while (start < next) start = nowSeconds();
     const bool first = lastStart < 0;
@@ -208,6 +260,7 @@ void ServoLoop::tick(double dt_s, double periodError_ms, bool overrun) noexcept 
   s.overruns = m_stats.overruns;
   s.watchdogTrips = m_stats.watchdogTrips;
   s.realtime = m_realtime;
+  s.spinMargin_us = m_margin_s * 1e6;
   m_snap.publish();
 
   WorkerPose& wp = m_workerPose.back();

@@ -4,8 +4,16 @@
 //   1. read the device (and take the newest local triangle set and collision state),
 //   2. step the active ServoController,
 //   3. watchdog, clamp and write the force.
-// Timing: sleep (clock_nanosleep, absolute) until spinMargin before the deadline, then spin;
-// deadlines are absolute (no drift); a tick more than a period late resynchronises.
+// Timing: sleep (clock_nanosleep, absolute) until a margin before the deadline, then spin;
+// deadlines are absolute (no drift); a tick more than a period late resynchronises. The margin
+// adapts to the measured wake-up latency of the sleep (a decaying peak, half-life
+// marginHalfLife_s, plus marginPad_us), between spinMargin_us and maxSpinFraction of the period:
+// on a virtual machine a timer wake-up can come several hundred microseconds late, which a fixed
+// 400 us margin turns into period error (measured: see README "Benchmarks"). The cap keeps the
+// thread's real-time CPU share below the kernel's RT throttle (sched_rt_runtime_us, 95 %).
+// Optionally the thread is pinned to one CPU and the process's current pages are locked
+// (mlockall(MCL_CURRENT); never MCL_FUTURE, which would make later allocations fail under a
+// small RLIMIT_MEMLOCK), and the servo stack is touched before the first tick.
 // Watchdog: on an overrun, a device error/loss or a non-finite value, the force gain ramps to
 // zero (rampOut_s) and stays there for faultHold_s after the cause ends, then ramps back in
 // (rampIn_s, also at start). The force is always clamped to the spec's peak force, and its
@@ -32,7 +40,13 @@ namespace hc {
 
 struct ServoConfig {
   double rate_hz = 1000;
-  double spinMargin_us = 400;  // sleep until this long before the deadline, then spin
+  double spinMargin_us = 400;  // sleep until at least this long before the deadline, then spin
+  bool adaptiveMargin = true;  // grow the margin to the measured wake-up latency (see above)
+  double maxSpinFraction = 0.75; // the margin never exceeds this fraction of the period
+  double marginPad_us = 60;    // added to the latency peak
+  double marginHalfLife_s = 5; // decay of the latency peak
+  int cpu = -1;                // pin the servo thread to this CPU (-1: leave it to the scheduler)
+  bool lockMemory = true;      // mlockall(MCL_CURRENT) at start (silently skipped when refused)
   bool realtimePriority = true; // try SCHED_FIFO (silently stays normal when not permitted)
   double rampIn_s = 0.5;
   double rampOut_s = 0.02;
@@ -40,6 +54,23 @@ struct ServoConfig {
   double continuousWindow_s = 1.0;
   size_t postureCapacity = 1 << 14;
   size_t commandCapacity = 256;
+};
+
+// The adaptive sleep margin of the loop (above), apart so it can be tested: fed the wake-up
+// latency after each sleep (or nothing, when a tick did not sleep), it returns the margin for the
+// next tick. With adaptive off the margin stays at the minimum.
+class SpinMarginRule {
+public:
+  explicit SpinMarginRule(const ServoConfig& cfg);
+  double margin_s() const { return m_margin; }
+  double update(double latency_s); // after a sleep that returned latency_s late
+  double idle();                   // a tick without a sleep: the peak only decays
+
+private:
+  double settle();
+  bool m_adaptive;
+  double m_period, m_min, m_max, m_pad, m_decay;
+  double m_peak = 0, m_margin = 0;
 };
 
 // What the GUI reads each frame.
@@ -63,6 +94,7 @@ struct ServoSnapshot {
   uint64_t overruns = 0;
   uint64_t watchdogTrips = 0;
   bool realtime = false;         // SCHED_FIFO granted
+  double spinMargin_us = 0;      // the margin in use
 };
 
 class ServoLoop {
@@ -93,6 +125,10 @@ public:
 
   // Statistics; consistent after stop() (the servo thread writes them while running).
   const ServoStats& stats() const { return m_stats; }
+  // After start(): what the thread obtained (SCHED_FIFO, CPU pinning, locked memory).
+  bool realtimeGranted() const { return m_realtime; }
+  bool pinned() const { return m_pinned; }
+  bool memoryLocked() const { return m_memoryLocked; }
 
   // A synchronous tick of dt seconds without the thread (tests, faster-than-real-time benches).
   // Not while running. A dt over two periods (a starved servo thread) counts as an overrun and
@@ -125,6 +161,9 @@ private:
   std::atomic<bool> m_stop{false};
   std::atomic<bool> m_running{false};
   bool m_realtime = false;
+  bool m_pinned = false;
+  bool m_memoryLocked = false;
+  double m_margin_s = 0;
 
   // servo-thread state
   uint64_t m_tick = 0;

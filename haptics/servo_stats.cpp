@@ -39,6 +39,16 @@ double ServoStats::periodErrorQuantile_ms(double q) const {
 }
 double ServoStats::computeQuantile_ms(double q) const { return quantile(computeHist_us, q, maxCompute_ms); }
 
+void ServoStats::addWakeLatency(double us) {
+  const double v = std::isfinite(us) ? std::max(0.0, us) : 0.0;
+  maxWakeLatency_us = std::max(maxWakeLatency_us, v);
+  wakeLatencyHist_us[binOf(v / 1000.0)]++;
+}
+
+double ServoStats::wakeLatencyQuantile_us(double q) const {
+  return 1000.0 * quantile(wakeLatencyHist_us, q, maxWakeLatency_us / 1000.0);
+}
+
 static const int kCoarseEdges[] = {0, 1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, ServoStats::kBins};
 
 std::vector<ServoStats::Bin> ServoStats::periodErrorBins() const {

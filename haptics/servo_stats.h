@@ -19,6 +19,9 @@ struct ServoStats {
   double maxPeriodError_ms = 0;
   double maxCompute_ms = 0;
   double sumCompute_ms = 0;
+  double maxWakeLatency_us = 0; // how late clock_nanosleep returned, worst case
+  double maxSpinMargin_us = 0;  // the largest margin the adaptive rule chose
+  std::array<uint32_t, kBins> wakeLatencyHist_us{};
   std::array<uint32_t, kBins> periodErrorHist_us{};
   std::array<uint32_t, kBins> computeHist_us{};
 
@@ -28,6 +31,9 @@ struct ServoStats {
   // than 1 us; the exact maximum is maxPeriodError_ms).
   double periodErrorQuantile_ms(double q) const;
   double computeQuantile_ms(double q) const;
+  // Wake-up latency of the sleep before each tick (run() only), quantile in microseconds.
+  void addWakeLatency(double us);
+  double wakeLatencyQuantile_us(double q) const;
   // The period-error histogram over coarse bins (0-1, 1-2, 2-5, 5-10, ... 1000-2000+ us); the
   // last bin also holds everything above 2 ms.
   struct Bin {

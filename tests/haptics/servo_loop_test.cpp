@@ -253,6 +253,32 @@ TEST(ServoLoop, ThreadKeepsTimeAndCountsAStall) {
   EXPECT_GE(st.periodErrorQuantile_ms(0.999), st.periodErrorQuantile_ms(0.99));
   EXPECT_LE(st.periodErrorQuantile_ms(1.0), st.maxPeriodError_ms + 1e-12);
   EXPECT_EQ(dev->lastForce, Vec3::Zero()); // stop() leaves the device at zero force
+  // The adaptive margin stayed within its bounds, and every sleep's latency was recorded.
+  EXPECT_GE(st.maxSpinMargin_us, testConfig().spinMargin_us);
+  EXPECT_LE(st.maxSpinMargin_us, testConfig().maxSpinFraction * 1000.0 + 1e-9);
+  uint64_t sleeps = 0;
+  for (auto c : st.wakeLatencyHist_us) sleeps += c;
+  EXPECT_GT(sleeps, 0u);
+  EXPECT_LE(sleeps, st.ticks + 1);
+}
+
+TEST(SpinMarginRule, FollowsTheWakeLatencyPeakWithinBoundsAndDecays) {
+  ServoConfig cfg; // 1 kHz, min 400 us, max 0.75 of the period, pad 60 us, half-life 5 s
+  SpinMarginRule rule(cfg);
+  EXPECT_DOUBLE_EQ(rule.margin_s(), 400e-6);
+  EXPECT_DOUBLE_EQ(rule.update(100e-6), 400e-6);        // small latencies keep the minimum
+  EXPECT_NEAR(rule.update(500e-6), 560e-6, 1e-12);      // peak + pad
+  EXPECT_NEAR(rule.update(10e-6), 560e-6, 1e-7);        // one tick of decay is tiny (7e-8)
+  EXPECT_NEAR(rule.update(0.1), 750e-6, 1e-12);         // a 100 ms stall: capped
+  // The stall counts as one period (1 ms), so after one half-life (5000 ticks) the peak is 0.5 ms.
+  for (int i = 0; i < 4999; ++i) rule.idle();
+  EXPECT_NEAR(rule.margin_s(), 500e-6 + 60e-6, 2e-7);
+  for (int i = 0; i < 100000; ++i) rule.idle();
+  EXPECT_DOUBLE_EQ(rule.margin_s(), 400e-6);
+  EXPECT_DOUBLE_EQ(rule.update(std::nan("")), 400e-6);
+  cfg.adaptiveMargin = false;
+  SpinMarginRule fixed(cfg);
+  EXPECT_DOUBLE_EQ(fixed.update(900e-6), 400e-6);
 }
 
 TEST(ServoStats, QuantilesAndHistogramFromKnownTicks) {
