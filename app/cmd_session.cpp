@@ -79,6 +79,9 @@ nlohmann::json statsJson(const hc::SessionStats& s, hc::ProjectId session) {
     j["caught"] = s.caught;
     j["corrected"] = s.corrected;
     j["axis_jumps"] = s.axisJumps;
+    j["max_axis_rate_deg_per_mm"] = s.maxAxisRateDegPerMm;
+    j["turns_in_place"] = s.turnsInPlace;
+    j["turn_in_place_max_deg"] = s.turnInPlaceMaxDeg;
   }
   return j;
 }
@@ -191,8 +194,11 @@ int runSessionCommand(Args& a) {
     std::printf("CL deviation: RMS %.4f mm, max %.4f mm; colliding records %zu\n", st.clRms_mm, st.clMax_mm,
                 st.resultColliding);
     if (mode == hc::Mode::Verify)
-      std::printf("verify: %zu of %zu colliding test postures caught, %zu corrected, %zu axis jumps\n", st.caught,
-                  st.testColliding, st.corrected, st.axisJumps);
+      std::printf("verify: %zu of %zu colliding test postures caught, %zu corrected, %zu axis jumps (max %.3f deg/mm "
+                  "over moves >= %g mm), %zu turns in place (max %.3f deg)\n",
+                  st.caught, st.testColliding, st.corrected, st.axisJumps, st.maxAxisRateDegPerMm,
+                  s.verify.minRateStep_mm, st.turnsInPlace,
+                  st.turnInPlaceMaxDeg);
   }
   return 0;
 }

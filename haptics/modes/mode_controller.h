@@ -53,6 +53,11 @@ struct ModeStatus {
   Vec3 ghostPosition = Vec3::Zero();
   Vec3 ghostAxis = Vec3::UnitZ();
   uint64_t recorded = 0, skipped = 0, collisionsMet = 0, corrected = 0, axisJumps = 0;
+  // Verify's rate check: the largest axis change per mm over moves >= its minimum step, and the
+  // turns in place (shorter moves) counted apart with the largest of them [deg].
+  double maxRateDegPerMm = 0;
+  uint64_t turnsInPlace = 0;
+  double turnInPlaceMaxDeg = 0;
   double frozen_s = 0;       // time spent frozen / heavily held
   double time_s = 0;
 };

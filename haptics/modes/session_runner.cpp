@@ -364,6 +364,9 @@ SessionResult runSession(const SessionSetup& s) {
   st.frozen_s = ms.frozen_s;
   st.corrected = ms.corrected;
   st.axisJumps = ms.axisJumps;
+  st.maxAxisRateDegPerMm = ms.maxRateDegPerMm;
+  st.turnsInPlace = ms.turnsInPlace;
+  st.turnInPlaceMaxDeg = ms.turnInPlaceMaxDeg;
   const std::vector<Posture> latest = latestPerIndex(result.postures);
   if (s.mode == Mode::Manual) {
     const double tol = s.doneTol_mm > 0 ? s.doneTol_mm : medianStep(flat);

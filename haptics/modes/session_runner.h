@@ -90,6 +90,9 @@ struct SessionStats {
   size_t caught = 0;         // of which recorded as corrected
   size_t corrected = 0;      // records flagged corrected
   size_t axisJumps = 0;      // records above the axis-rate limit
+  double maxAxisRateDegPerMm = 0; // the largest axis rate over moves >= VerifyParams::minRateStep_mm
+  size_t turnsInPlace = 0;   // record-to-record turns over shorter moves (no rate), and
+  double turnInPlaceMaxDeg = 0; // the largest of them [deg]
 };
 
 struct SessionResult {

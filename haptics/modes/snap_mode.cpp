@@ -21,8 +21,7 @@ SnapController::SnapController(const ClPath& path, const SnapParams& params, std
 
 void SnapController::moveTo(int32_t i) noexcept {
   m_index = i;
-  m_heavySeen = m_collidedSeen = false;
-  m_stillSince = -1;
+  m_hold.reset();
   if (i >= int32_t(m_cl.size()) || i < 0) m_s.finished = true;
   else m_s.finished = false;
 }
@@ -70,45 +69,16 @@ void SnapController::step(const ServoInput& in, ServoOutput& out) noexcept {
   }
   const size_t i = size_t(m_index);
   const Vec3& anchor = m_cl[i];
-  // The tool is shown at the snap point: only its axis is the hand's.
-  out.toolPosition = anchor;
-  const bool here = modes::stateAt(in.collision, anchor, axis, 1e-9, m_params.freshTolDeg);
-  const bool colliding = in.collision.valid && in.collision.collides && (in.collision.position - anchor).norm() < 1e-9;
-  if (colliding && !m_wasColliding) m_s.collisionsMet++;
-  m_wasColliding = colliding;
-  if (colliding) m_collidedSeen = true;
-
-  SnapPoint sp;
-  sp.anchor = anchor;
-  sp.hold = colliding ? Hold::Heavy : Hold::Light;
-  sp.gains = m_params.gains;
-  out.force_N = sp.force(x, in.device.velocity, *in.spec);
-  out.frozen = colliding;
-  out.contact = true;
-  if (colliding) {
-    m_heavySeen = true;
-    m_s.frozen_s += in.dt_s;
-  }
-
-  // Held still?
-  if (m_stillSince < 0 || modes::angleDeg(axis, m_stillAxis) > m_params.stillDeg) {
-    m_stillSince = in.time_s;
-    m_stillAxis = axis;
-  }
-  const bool still = in.time_s - m_stillSince >= m_params.stillTime_s;
+  const PointHoldParams hp{m_params.gains, m_params.freshTolDeg, m_params.stillTime_s, m_params.stillDeg,
+                           m_params.arriveTol_mm};
+  const PointHoldTick h = m_hold.step(in, anchor, hp, out, m_s);
   const bool button = m_recordButton;
   m_recordButton = false;
-  const bool near = (x - anchor).norm() <= m_params.arriveTol_mm;
-  if (here && !in.collision.collides && near && (still || button)) {
+  if (h.freeHere && h.nearAnchor && (h.still || button)) {
     out.record = true;
-    Posture& p = out.posture;
-    p.position = anchor;
-    p.axis = in.collision.axis.normalized(); // the axis the exact query found free
-    p.time_s = in.time_s;
-    p.mode = Mode::Snap;
-    p.flags = kFlagContact | (m_collidedSeen ? kFlagCollided : 0u) | (m_heavySeen ? kFlagFrozen : 0u) |
-              (button && !still ? kFlagButton : 0u);
-    p.clIndex = m_index;
+    // The axis the exact query found free (the collision state's, within freshTolDeg of the pen's).
+    fillRecord(out.posture, anchor, in.collision.axis, in.time_s, Mode::Snap,
+               m_hold.flags() | (button && !h.still ? kFlagButton : 0u), m_index);
     if (m_done[i] != 1) {
       if (m_done[i] == 2 && m_s.skipped > 0) m_s.skipped--;
       m_done[i] = 1;
@@ -119,9 +89,6 @@ void SnapController::step(const ServoInput& in, ServoOutput& out) noexcept {
 
   m_s.index = m_s.finished ? -1 : m_index;
   m_s.next = m_index + 1 < int32_t(m_cl.size()) ? m_index + 1 : -1;
-  m_s.colliding = colliding;
-  m_s.frozen = colliding;
-  m_s.hold = colliding ? Hold::Heavy : Hold::Light;
   m_s.target = m_s.finished ? anchor : m_cl[size_t(m_index)];
   const size_t gi = m_s.finished ? i : size_t(m_index);
   m_s.ghostValid = m_ghostValid[gi] != 0;

@@ -11,6 +11,7 @@
 // Commands (ServoCommand::Kind::User): kModeRecord, kModeSkip, kModeBack, kModeRedoFrom,
 // kModePause, kModeResume. The ghost (solver's answer per CL point) is given before the run.
 #include "haptics/modes/mode_controller.h"
+#include "haptics/modes/point_hold.h"
 #include <vector>
 
 namespace hc {
@@ -50,9 +51,7 @@ private:
   std::vector<uint8_t> m_ghostValid;
   std::vector<uint8_t> m_done; // 0 = open, 1 = recorded, 2 = skipped
   int32_t m_index = 0;
-  bool m_heavySeen = false, m_collidedSeen = false, m_wasColliding = false;
-  double m_stillSince = 0;
-  Vec3 m_stillAxis = Vec3::UnitZ();
+  PointHold m_hold; // the hold/record step shared with verify
   bool m_recordButton = false;
   ModeStatus m_s;
 };

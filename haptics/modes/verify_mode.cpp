@@ -20,8 +20,7 @@ Vec3 VerifyController::firstGuess(size_t i) const {
 
 void VerifyController::moveTo(int32_t i) noexcept {
   m_index = i;
-  m_collidedSeen = m_heavySeen = false;
-  m_stillSince = -1;
+  m_hold.reset();
   m_s.finished = i < 0 || i >= int32_t(m_test.size());
   if (!m_s.finished) m_guess = firstGuess(size_t(i));
 }
@@ -76,57 +75,38 @@ void VerifyController::step(const ServoInput& in, ServoOutput& out) noexcept {
   const size_t i = size_t(m_index);
   const Posture& t = m_test[i];
   const Vec3& anchor = t.position;
-  out.toolPosition = anchor;
-  const bool here = modes::stateAt(in.collision, anchor, axis, 1e-9, m_params.freshTolDeg);
-  const bool colliding = in.collision.valid && in.collision.collides && (in.collision.position - anchor).norm() < 1e-9;
-  if (colliding && !m_wasColliding) m_s.collisionsMet++;
-  m_wasColliding = colliding;
-  if (colliding) m_collidedSeen = true;
-
-  SnapPoint sp;
-  sp.anchor = anchor;
-  sp.hold = colliding ? Hold::Heavy : Hold::Light;
-  sp.gains = m_params.gains;
-  out.force_N = sp.force(x, in.device.velocity, *in.spec);
-  out.frozen = colliding;
-  out.contact = true;
-  if (colliding) {
-    m_heavySeen = true;
-    m_s.frozen_s += in.dt_s;
-  }
-
-  if (m_stillSince < 0 || modes::angleDeg(axis, m_stillAxis) > m_params.stillDeg) {
-    m_stillSince = in.time_s;
-    m_stillAxis = axis;
-  }
-  const bool still = in.time_s - m_stillSince >= m_params.stillTime_s;
+  const PointHoldParams hp{m_params.gains, m_params.freshTolDeg, m_params.stillTime_s, m_params.stillDeg,
+                           m_params.arriveTol_mm};
+  const PointHoldTick h = m_hold.step(in, anchor, hp, out, m_s);
   const bool button = m_recordButton;
   m_recordButton = false;
-  const bool near = (x - anchor).norm() <= m_params.arriveTol_mm;
   const bool matches = modes::angleDeg(axis, m_guess) <= m_params.matchDeg;
-  const bool correcting = m_collides[i] || m_collidedSeen;
-  if (here && !in.collision.collides && near && ((matches && !correcting) || (correcting && still) || button)) {
+  const bool correcting = m_collides[i] || m_hold.collidedSeen();
+  if (h.freeHere && h.nearAnchor && ((matches && !correcting) || (correcting && h.still) || button)) {
     // A free test posture the hand matched keeps its own axis (free by the exact query before the
     // run); otherwise the axis the exact query found free at this tick.
     const Vec3 a = (!correcting && matches && !button) ? t.axis.normalized() : in.collision.axis.normalized();
     const bool corrected = m_collides[i] || modes::angleDeg(a, t.axis) > m_params.matchDeg;
-    uint32_t flags = kFlagContact | (m_collidedSeen ? kFlagCollided : 0u) | (m_heavySeen ? kFlagFrozen : 0u) |
-                     (corrected ? kFlagCorrected : 0u) | (button ? kFlagButton : 0u);
+    uint32_t flags = m_hold.flags() | (corrected ? kFlagCorrected : 0u) | (button ? kFlagButton : 0u);
     if (m_havePrev) {
-      const double d = std::max((anchor - m_prevPos).norm(), 1e-9);
-      if (modes::angleDeg(a, m_prevAxis) / d > m_params.maxChangeDegPerMm) {
-        flags |= kFlagAxisJump;
-        m_s.axisJumps++;
+      // The rate check: only over moves of at least minRateStep_mm; a turn in place (a shorter
+      // move) has no rate and is counted apart, in degrees.
+      const double d = (anchor - m_prevPos).norm();
+      const double turn = modes::angleDeg(a, m_prevAxis);
+      if (d >= m_params.minRateStep_mm) {
+        const double rate = turn / d;
+        m_s.maxRateDegPerMm = std::max(m_s.maxRateDegPerMm, rate);
+        if (rate > m_params.maxChangeDegPerMm) {
+          flags |= kFlagAxisJump;
+          m_s.axisJumps++;
+        }
+      } else if (turn > 0) {
+        m_s.turnsInPlace++;
+        m_s.turnInPlaceMaxDeg = std::max(m_s.turnInPlaceMaxDeg, turn);
       }
     }
     out.record = true;
-    Posture& p = out.posture;
-    p.position = anchor;
-    p.axis = a;
-    p.time_s = in.time_s;
-    p.mode = Mode::Verify;
-    p.flags = flags;
-    p.clIndex = m_index;
+    fillRecord(out.posture, anchor, a, in.time_s, Mode::Verify, flags, m_index);
     if (corrected) {
       m_s.corrected++;
       m_carry = Eigen::Quaterniond::FromTwoVectors(t.axis.normalized(), a);
@@ -143,9 +123,6 @@ void VerifyController::step(const ServoInput& in, ServoOutput& out) noexcept {
 
   m_s.index = m_s.finished ? -1 : m_index;
   m_s.next = m_index + 1 < int32_t(m_test.size()) ? m_index + 1 : -1;
-  m_s.colliding = colliding;
-  m_s.frozen = colliding;
-  m_s.hold = colliding ? Hold::Heavy : Hold::Light;
   m_s.target = m_s.finished ? anchor : m_test[size_t(m_index)].position;
   m_s.targetAxis = m_guess;
   m_s.targetAxisValid = !m_s.finished;

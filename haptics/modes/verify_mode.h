@@ -7,13 +7,16 @@
 // and carried to the next colliding posture as its first guess (the rotation test -> corrected
 // applied to the next test axis); a free test posture keeps its own axis as the first guess.
 // The rate of change of the recorded axis is checked: a change above maxChangeDegPerMm to the
-// previous record is flagged kFlagAxisJump and counted.
+// previous record is flagged kFlagAxisJump and counted; the rate is taken only over moves of at
+// least minRateStep_mm (0.01 mm), a turn in place (a shorter move) is counted apart with its angle
+// (ModeStatus::turnsInPlace, turnInPlaceMaxDeg) instead of reading as a huge rate.
 //
 // Which test postures collide is found before the run by the exact scene query (testCollides),
 // so every colliding one is caught even if the hand never holds the pen at its axis.
 // Commands: kModeRecord, kModeSkip, kModeBack, kModeRedoFrom, kModePause, kModeResume,
 // kModeSetGhost (the solver's answer for the current posture).
 #include "haptics/modes/mode_controller.h"
+#include "haptics/modes/point_hold.h"
 #include <Eigen/Geometry>
 #include <vector>
 
@@ -26,6 +29,8 @@ struct VerifyParams {
   double arriveTol_mm = 0.6;
   double freshTolDeg = 0.5;
   double maxChangeDegPerMm = 5.0; // the rate check (seed 000 §5.3)
+  double minRateStep_mm = 0.01;   // the rate is taken only over moves at least this long; a shorter
+                                  // one is a turn in place, counted and measured in degrees apart
   HoldGains gains{0.25, 1.0, 0.5, 0.0};
 };
 
@@ -53,9 +58,7 @@ private:
   bool m_haveCarry = false;
   int32_t m_index = 0;
   Vec3 m_guess = Vec3::UnitZ();
-  bool m_collidedSeen = false, m_heavySeen = false, m_wasColliding = false;
-  double m_stillSince = -1;
-  Vec3 m_stillAxis = Vec3::UnitZ();
+  PointHold m_hold; // the hold/record step shared with snap
   bool m_havePrev = false;
   Vec3 m_prevPos = Vec3::Zero(), m_prevAxis = Vec3::UnitZ();
   bool m_recordButton = false;

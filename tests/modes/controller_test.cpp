@@ -217,3 +217,43 @@ TEST(ModeControllers, SameSeedSameSession) {
     EXPECT_EQ(a.postures[i].axis, b.postures[i].axis);
   }
 }
+
+// The rate check (seed 000 §5.3) takes the rate only over moves of at least minRateStep_mm: a
+// turn in place is counted apart with its angle, not read as a huge rate.
+TEST(ModeControllers, VerifyCountsTurnsInPlaceApartFromTheRate) {
+  ToolPath test;
+  const Vec3 tilted = (Eigen::AngleAxisd(deg2rad(10), Vec3::UnitX()) * Vec3::UnitZ()).normalized();
+  // 0 -> 1: a 10 deg turn with no move (in place); 1 -> 2: 1 deg over 1 mm (under the limit);
+  // 2 -> 3: 10 deg over 1 mm (over 5 deg/mm).
+  const Vec3 axes[4] = {Vec3::UnitZ(), tilted,
+                        (Eigen::AngleAxisd(deg2rad(11), Vec3::UnitX()) * Vec3::UnitZ()).normalized(),
+                        (Eigen::AngleAxisd(deg2rad(21), Vec3::UnitX()) * Vec3::UnitZ()).normalized()};
+  const Vec3 pos[4] = {Vec3(0, 0, 3), Vec3(0, 0, 3), Vec3(1, 0, 3), Vec3(2, 0, 3)};
+  for (int i = 0; i < 4; ++i) {
+    Posture p;
+    p.position = pos[i];
+    p.axis = axes[i];
+    test.postures.push_back(p);
+  }
+  VerifyController v(test, {0, 0, 0, 0});
+  Rig rig(&v);
+  std::vector<Posture> got;
+  Posture p;
+  for (int k = 0; k < 4000 && got.size() < 4; ++k) {
+    // The hand matches the asked axis at the asked position; the state says free there.
+    const ModeStatus& s = v.status();
+    if (!s.finished && s.index >= 0) rig.pen->placeAt(s.target, s.targetAxis);
+    rig.servo->stepOnce(0.001);
+    rig.state(false);
+    while (rig.servo->popPosture(p)) got.push_back(p);
+  }
+  ASSERT_EQ(got.size(), 4u);
+  const ModeStatus& s = v.status();
+  EXPECT_EQ(s.turnsInPlace, 1u);
+  EXPECT_NEAR(s.turnInPlaceMaxDeg, 10.0, 1e-6);
+  EXPECT_EQ(s.axisJumps, 1u);
+  EXPECT_FALSE(got[1].flags & kFlagAxisJump);
+  EXPECT_FALSE(got[2].flags & kFlagAxisJump);
+  EXPECT_TRUE(got[3].flags & kFlagAxisJump);
+  EXPECT_NEAR(s.maxRateDegPerMm, 10.0, 1e-6);
+}
