@@ -1,0 +1,816 @@
+#include "model/collision/dexel_volume.h"
+#include "model/core/error.h"
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+namespace hc {
+
+namespace {
+
+// ==================================================================== line intervals
+// A line p(t) = o + t e (e unit). Intervals are closed; empty when lo > hi.
+struct Iv {
+  double lo = kInf, hi = -kInf;
+  bool empty() const { return !(lo <= hi); }
+};
+Iv meet(const Iv& a, const Iv& b) { return {std::max(a.lo, b.lo), std::min(a.hi, b.hi)}; }
+Iv hull(const Iv& a, const Iv& b) {
+  if (a.empty()) return b;
+  if (b.empty()) return a;
+  return {std::min(a.lo, b.lo), std::max(a.hi, b.hi)};
+}
+constexpr Iv kAll{-kInf, kInf};
+
+// t with base-relative height (p - base).a in [s0, s1].
+Iv lineSlab(const Vec3& o, const Vec3& e, const Vec3& base, const Vec3& a, double s0, double s1) {
+  const double q0 = (o - base).dot(a), qe = e.dot(a);
+  if (std::abs(qe) < 1e-15) return (q0 >= s0 && q0 <= s1) ? kAll : Iv{};
+  double t0 = (s0 - q0) / qe, t1 = (s1 - q0) / qe;
+  if (t0 > t1) std::swap(t0, t1);
+  return {t0, t1};
+}
+
+// t with (p - base).n <= h.
+Iv lineHalfSpace(const Vec3& o, const Vec3& e, const Vec3& base, const Vec3& n, double h) {
+  const double q0 = (o - base).dot(n), qe = e.dot(n);
+  if (std::abs(qe) < 1e-15) return q0 <= h ? kAll : Iv{};
+  const double t = (h - q0) / qe;
+  return qe > 0 ? Iv{-kInf, t} : Iv{t, kInf};
+}
+
+Iv lineSphere(const Vec3& o, const Vec3& e, const Vec3& c, double r) {
+  const Vec3 w = o - c;
+  const double b = w.dot(e), disc = b * b - (w.squaredNorm() - r * r);
+  if (disc < 0) return {};
+  const double s = std::sqrt(disc);
+  return {-b - s, -b + s};
+}
+
+// Frustum along unit axis a from base (height 0, radius r0) to height len (radius r1).
+Iv lineFrustum(const Vec3& o, const Vec3& e, const Vec3& base, const Vec3& a, double len, double r0, double r1) {
+  const Iv slab = lineSlab(o, e, base, a, 0, len);
+  if (slab.empty()) return {};
+  const double k = len > 0 ? (r1 - r0) / len : 0;
+  const Vec3 d0 = o - base;
+  const double h0 = d0.dot(a), he = e.dot(a);
+  const Vec3 w0 = d0 - h0 * a, we = e - he * a;
+  const double R0 = r0 + k * h0, Rk = k * he;
+  const double A = we.squaredNorm() - Rk * Rk, B = w0.dot(we) - R0 * Rk, C = w0.squaredNorm() - R0 * R0;
+  if (std::abs(A) < 1e-14) {
+    if (std::abs(B) < 1e-14) return C <= 0 ? slab : Iv{};
+    const double t = -C / (2 * B);
+    return meet(slab, B > 0 ? Iv{-kInf, t} : Iv{t, kInf});
+  }
+  const double disc = B * B - A * C;
+  if (A > 0) {
+    if (disc < 0) return {};
+    const double s = std::sqrt(disc);
+    return meet(slab, {(-B - s) / A, (-B + s) / A});
+  }
+  // A < 0 (a cone seen along its axis): two half-lines, one on each nappe; the slab keeps the
+  // real one (the other nappe lies beyond the apex, outside the slab).
+  if (disc < 0) return slab;
+  const double s = std::sqrt(disc);
+  double t1 = (-B + s) / A, t2 = (-B - s) / A;
+  if (t1 > t2) std::swap(t1, t2);
+  const Iv lo = meet(slab, {-kInf, t1}), hi = meet(slab, {t2, kInf});
+  if (lo.empty()) return hi;
+  if (hi.empty()) return lo;
+  return (lo.hi - lo.lo) >= (hi.hi - hi.lo) ? lo : hi;
+}
+
+// Capsule around segment [A, B] with radius r.
+Iv lineCapsule(const Vec3& o, const Vec3& e, const Vec3& A, const Vec3& B, double r) {
+  Iv iv = hull(lineSphere(o, e, A, r), lineSphere(o, e, B, r));
+  const Vec3 ab = B - A;
+  const double len = ab.norm();
+  if (len > 1e-12) iv = hull(iv, lineFrustum(o, e, A, ab / len, len, r, r));
+  return iv;
+}
+
+// Distance from q to the disc (centre c, unit normal a, radius R).
+double discDistance(const Vec3& q, const Vec3& c, const Vec3& a, double R) {
+  const Vec3 d = q - c;
+  const double h = d.dot(a);
+  const double rho = (d - h * a).norm();
+  if (rho <= R) return std::abs(h);
+  return std::sqrt(h * h + (rho - R) * (rho - R));
+}
+
+// The disc grown by a ball of radius rc (the bull-nose corner): the distance to the disc is
+// convex along the line, so its sublevel set is found by golden section and bisection.
+Iv lineDiscBall(const Vec3& o, const Vec3& e, const Vec3& c, const Vec3& a, double R, double rc) {
+  const Iv bound = lineSphere(o, e, c, R + rc);
+  if (bound.empty()) return {};
+  auto f = [&](double t) { return discDistance(o + t * e, c, a, R) - rc; };
+  double lo = bound.lo, hi = bound.hi;
+  const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+  double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo), f1 = f(x1), f2 = f(x2);
+  const double tol = 1e-9 * std::max(1.0, R + rc);
+  while (hi - lo > tol) {
+    if (f1 < f2) {
+      hi = x2; x2 = x1; f2 = f1; x1 = hi - g * (hi - lo); f1 = f(x1);
+    } else {
+      lo = x1; x1 = x2; f1 = f2; x2 = lo + g * (hi - lo); f2 = f(x2);
+    }
+  }
+  const double tm = 0.5 * (lo + hi);
+  if (f(tm) > 0) return {};
+  auto edge = [&](double in, double out) {
+    for (int k = 0; k < 60 && std::abs(out - in) > tol; ++k) {
+      const double m = 0.5 * (in + out);
+      (f(m) <= 0 ? in : out) = m;
+    }
+    return in;
+  };
+  return {edge(tm, bound.lo), edge(tm, bound.hi)};
+}
+
+// ==================================================================== tool pieces
+// A convex piece of the tool at a posture, with its bounding capsule [A, B] + R.
+struct Piece {
+  enum Kind : uint8_t { Frustum, SphereSlab, DiscBallSlab } kind = Frustum;
+  Vec3 base = Vec3::Zero(), a = Vec3::UnitZ();
+  double len = 0, r0 = 0, r1 = 0; // frustum; SphereSlab: sphere centre base radius r0
+  Vec3 slabBase = Vec3::Zero();   // SphereSlab / DiscBallSlab: kept where 0 <= (p - slabBase).a <= slabLen
+  double slabLen = 0;
+  Vec3 capA = Vec3::Zero(), capB = Vec3::Zero();
+  double capR = 0;
+  Box3 box;
+};
+
+Iv pieceInterval(const Piece& p, const Vec3& o, const Vec3& e) {
+  switch (p.kind) {
+  case Piece::Frustum: return lineFrustum(o, e, p.base, p.a, p.len, p.r0, p.r1);
+  case Piece::SphereSlab: {
+    const Iv s = lineSphere(o, e, p.base, p.r0);
+    if (s.empty()) return s;
+    return meet(s, lineSlab(o, e, p.slabBase, p.a, 0, p.slabLen));
+  }
+  case Piece::DiscBallSlab: {
+    const Iv sl = lineSlab(o, e, p.slabBase, p.a, 0, p.slabLen);
+    if (sl.empty()) return sl;
+    const Iv s = lineDiscBall(o, e, p.base, p.a, p.r0, p.r1);
+    return meet(s, sl);
+  }
+  }
+  return {};
+}
+
+Box3 capsuleBox(const Vec3& A, const Vec3& B, double r) {
+  Box3 b;
+  b.extend(A.cwiseMin(B) - Vec3::Constant(r));
+  b.extend(A.cwiseMax(B) + Vec3::Constant(r));
+  return b;
+}
+
+// Exact box of a disc (centre c, unit normal a, radius r).
+void extendDisc(Box3& b, const Vec3& c, const Vec3& a, double r) {
+  const Vec3 ext(r * std::sqrt(std::max(0.0, 1 - a.x() * a.x())), r * std::sqrt(std::max(0.0, 1 - a.y() * a.y())),
+                 r * std::sqrt(std::max(0.0, 1 - a.z() * a.z())));
+  b.extend(c - ext);
+  b.extend(c + ext);
+}
+
+Piece frustumPiece(const Vec3& base, const Vec3& a, double len, double r0, double r1) {
+  Piece p;
+  p.kind = Piece::Frustum;
+  p.base = base; p.a = a; p.len = len; p.r0 = r0; p.r1 = r1;
+  p.capA = base; p.capB = base + len * a; p.capR = std::max(r0, r1);
+  extendDisc(p.box, base, a, r0);
+  extendDisc(p.box, base + len * a, a, r1);
+  return p;
+}
+
+// The cutting portion at a posture as up to 2 convex pieces (their union is convex).
+int cutterPieces(const Tool& tool, const Vec3& tip, const Vec3& a, Piece* out) {
+  const double r = tool.radius(), L = tool.fluteLength;
+  int n = 0;
+  switch (tool.kind) {
+  case CutterKind::Flat:
+    out[n++] = frustumPiece(tip, a, L, r, r);
+    break;
+  case CutterKind::Ball:
+  case CutterKind::Taper: {
+    Piece s;
+    s.kind = Piece::SphereSlab;
+    s.base = tip + r * a; s.a = a; s.r0 = r;
+    s.slabBase = tip; s.slabLen = L;
+    s.capA = s.capB = s.base; s.capR = r;
+    s.box = capsuleBox(s.base, s.base, r);
+    out[n++] = s;
+    if (tool.kind == CutterKind::Ball) {
+      if (L > r) out[n++] = frustumPiece(tip + r * a, a, L - r, r, r);
+    } else {
+      const double st = r * (1 - std::sin(deg2rad(tool.taperAngleDeg)));
+      if (L > st) out[n++] = frustumPiece(tip + st * a, a, L - st, tool.cutterRadiusAt(st), tool.cutterRadiusAt(L));
+    }
+    break;
+  }
+  case CutterKind::Bull: {
+    const double rc = tool.cornerRadius;
+    Piece s;
+    s.kind = Piece::DiscBallSlab;
+    s.base = tip + rc * a; s.a = a; s.r0 = r - rc; s.r1 = rc;
+    s.slabBase = tip; s.slabLen = L;
+    s.capA = s.capB = s.base; s.capR = r;
+    s.box = capsuleBox(s.base, s.base, r);
+    out[n++] = s;
+    if (L > rc) out[n++] = frustumPiece(tip + rc * a, a, L - rc, r, r);
+    break;
+  }
+  }
+  return n;
+}
+
+// ==================================================================== exact rasterisation
+// Coordinates in the ray plane are integers in units of h / 2^20 from the family origin, so a
+// ray centre (i + 0.5) h is the exact integer (2i + 1) 2^19 and edge functions are exact.
+using I64 = long long;
+using I128 = __int128;
+constexpr double kSub = double(1 << 20);
+
+struct QPoint {
+  I64 u, v;
+};
+
+// Sign of the edge function of edge (A, B) at the ray point p perturbed to (u + e, v + e^2),
+// evaluated in the canonical order of its ends so that (A, B) and (B, A) give opposite signs.
+int edgeSign(const QPoint& A, const QPoint& B, const QPoint& p) {
+  const bool swapEnds = (B.u < A.u) || (B.u == A.u && B.v < A.v);
+  const QPoint& a = swapEnds ? B : A;
+  const QPoint& b = swapEnds ? A : B;
+  const I128 e = I128(b.u - a.u) * I128(p.v - a.v) - I128(b.v - a.v) * I128(p.u - a.u);
+  int s;
+  if (e > 0) s = 1;
+  else if (e < 0) s = -1;
+  else if (b.v != a.v) s = b.v > a.v ? -1 : 1; // d e / d u = -(b.v - a.v)
+  else s = 1;                                  // b.u > a.u: d e / d v = b.u - a.u > 0
+  return swapEnds ? -s : s;
+}
+
+} // namespace
+
+// ==================================================================== DexelVolume
+
+PortionCentres portionCentres(const Tool& tool, const Vec3& ref, const Vec3& axis) {
+  const Vec3 a = axis.normalized();
+  const Vec3 tip = ref - tool.referenceHeight() * a;
+  PortionCentres c;
+  c.cutter = tip + 0.5 * tool.fluteLength * a;
+  c.holder = tip + 0.5 * (tool.fluteLength + tool.totalLength()) * a;
+  return c;
+}
+
+void DexelVolume::initFamilies(const Box3& area, const DexelVolumeOptions& options) {
+  const double h = options.spacing;
+  if (!(h > 0) || !std::isfinite(h)) throw InputError("dexel volume", "the spacing must be a positive number");
+  if (area.empty() || !area.min.allFinite() || !area.max.allFinite())
+    throw InputError("dexel volume", "the area must be a non-empty finite box");
+  m_h = h;
+  int n[3];
+  for (int k = 0; k < 3; ++k) {
+    const double cells = std::ceil((area.max[k] - area.min[k]) / h - 1e-9);
+    if (cells > 1e6) throw InputError("dexel volume", "more than a million rays along one axis: choose a larger spacing");
+    n[k] = std::max(1, int(cells));
+  }
+  m_area.min = area.min;
+  m_area.max = area.min + h * Vec3(n[0], n[1], n[2]);
+  double rays = 0;
+  for (int d = 0; d < 3; ++d)
+    if (d == 2 || options.triDexel) rays += double(n[(d + 1) % 3]) * double(n[(d + 2) % 3]);
+  if (rays > 4e8) throw InputError("dexel volume", "more than 400 million rays: choose a larger spacing");
+  for (int d = 0; d < 3; ++d) {
+    Family& f = m_fam[d];
+    f = Family{};
+    if (d != 2 && !options.triDexel) continue;
+    const int ku = (d + 1) % 3, kv = (d + 2) % 3;
+    f.nu = n[ku];
+    f.nv = n[kv];
+    f.u0 = m_area.min[ku];
+    f.v0 = m_area.min[kv];
+    f.rays.assign(size_t(f.nu) * size_t(f.nv), Ray{});
+    f.tilesU = (f.nu + kTile - 1) / kTile;
+    f.tilesV = (f.nv + kTile - 1) / kTile;
+    f.tiles.assign(size_t(f.tilesU) * size_t(f.tilesV), DexelSegment{float(kInf), float(-kInf)});
+  }
+}
+
+DexelVolume::DexelVolume(const Box3& area, const DexelVolumeOptions& options) { initFamilies(area, options); }
+
+DexelVolume DexelVolume::box(const Box3& b, const DexelVolumeOptions& options) {
+  DexelVolume v(b, options);
+  for (int d = 0; d < 3; ++d) {
+    Family& f = v.m_fam[d];
+    if (f.nu == 0) continue;
+    // Rays whose centre lies in the box's cross-section (the area may be a little larger).
+    f.pool.clear();
+    for (int j = 0; j < f.nv; ++j)
+      for (int i = 0; i < f.nu; ++i) {
+        const Vec3 p = v.rayPoint(d, i, j, 0);
+        const int ku = (d + 1) % 3, kv = (d + 2) % 3;
+        Ray& r = f.rays[size_t(j) * size_t(f.nu) + size_t(i)];
+        r.first = uint32_t(f.pool.size());
+        if (p[ku] < b.min[ku] || p[ku] > b.max[ku] || p[kv] < b.min[kv] || p[kv] > b.max[kv]) continue;
+        f.pool.push_back(DexelSegment{float(b.min[d]), float(b.max[d])});
+        r.count = r.cap = 1;
+      }
+    v.refreshTiles(d);
+  }
+  return v;
+}
+
+DexelVolume DexelVolume::fromMesh(const TriMesh& mesh, const DexelVolumeOptions& options, const std::string& source,
+                                  const Box3& areaIn) {
+  if (mesh.empty()) throw InputError(source, "the mesh has no triangles (a dexel volume needs a closed mesh)");
+  for (const Tri& t : mesh.triangles)
+    for (uint32_t c : t)
+      if (c >= mesh.vertices.size()) throw InputError(source, "a triangle refers to a vertex that does not exist");
+  for (const Vec3& p : mesh.vertices)
+    if (!p.allFinite()) throw InputError(source, "a vertex has a non-finite coordinate");
+  Box3 area = areaIn;
+  if (area.empty()) {
+    area = boundingBox(mesh);
+    area.min -= Vec3::Constant(options.spacing);
+    area.max += Vec3::Constant(options.spacing);
+  }
+  DexelVolume vol;
+  try {
+    vol.initFamilies(area, options);
+  } catch (const InputError& e) {
+    throw InputError(source, e.problem());
+  }
+  const double h = vol.m_h;
+  std::vector<uint32_t> counts;
+  std::vector<float> hits;
+  std::vector<QPoint> q(mesh.vertices.size());
+  for (int d = 0; d < 3; ++d) {
+    Family& f = vol.m_fam[d];
+    if (f.nu == 0) continue;
+    const int ku = (d + 1) % 3, kv = (d + 2) % 3;
+    const double unit = h / kSub;
+    for (size_t k = 0; k < mesh.vertices.size(); ++k)
+      q[k] = QPoint{I64(std::llround((mesh.vertices[k][ku] - f.u0) / unit)),
+                    I64(std::llround((mesh.vertices[k][kv] - f.v0) / unit))};
+    const I64 half = I64(1) << 19, step = I64(1) << 20;
+    // Rays of the triangle's projection: calls emit(ray index, t) for each hit.
+    auto raster = [&](size_t t, auto&& emit) {
+      const Tri& tri = mesh.triangles[t];
+      const QPoint &A = q[tri[0]], &B = q[tri[1]], &C = q[tri[2]];
+      const I128 area2 = I128(B.u - A.u) * I128(C.v - A.v) - I128(B.v - A.v) * I128(C.u - A.u);
+      if (area2 == 0) return; // a perturbed ray never meets a triangle seen edge-on
+      const int orient = area2 > 0 ? 1 : -1;
+      const I64 umin = std::min({A.u, B.u, C.u}), umax = std::max({A.u, B.u, C.u});
+      const I64 vmin = std::min({A.v, B.v, C.v}), vmax = std::max({A.v, B.v, C.v});
+      // Ray i has centre (2i+1) half; the perturbation moves it up, so include a centre equal
+      // to the max (the edge test decides).
+      auto firstRay = [&](I64 lo) { return std::max<I64>(0, (lo - half + step - 1) >= 0 ? (lo - half + step - 1) / step : 0); };
+      const I64 i0 = firstRay(umin), j0 = firstRay(vmin);
+      const I64 i1 = std::min<I64>(f.nu - 1, umax < half ? -1 : (umax - half) / step);
+      const I64 j1 = std::min<I64>(f.nv - 1, vmax < half ? -1 : (vmax - half) / step);
+      const Vec3 &P0 = mesh.vertices[tri[0]], &P1 = mesh.vertices[tri[1]], &P2 = mesh.vertices[tri[2]];
+      for (I64 j = j0; j <= j1; ++j)
+        for (I64 i = i0; i <= i1; ++i) {
+          const QPoint p{(2 * i + 1) * half, (2 * j + 1) * half};
+          if (edgeSign(A, B, p) != orient || edgeSign(B, C, p) != orient || edgeSign(C, A, p) != orient) continue;
+          // Barycentric weights from the exact edge functions (in double).
+          const double w0 = double(I128(C.u - B.u) * I128(p.v - B.v) - I128(C.v - B.v) * I128(p.u - B.u));
+          const double w1 = double(I128(A.u - C.u) * I128(p.v - C.v) - I128(A.v - C.v) * I128(p.u - C.u));
+          const double w2 = double(I128(B.u - A.u) * I128(p.v - A.v) - I128(B.v - A.v) * I128(p.u - A.u));
+          const double s = w0 + w1 + w2;
+          const double tt = (w0 * P0[d] + w1 * P1[d] + w2 * P2[d]) / s;
+          emit(size_t(j) * size_t(f.nu) + size_t(i), tt);
+        }
+    };
+    counts.assign(f.rays.size() + 1, 0);
+    for (size_t t = 0; t < mesh.triangles.size(); ++t) raster(t, [&](size_t r, double) { ++counts[r + 1]; });
+    for (size_t r = 0; r < f.rays.size(); ++r) counts[r + 1] += counts[r];
+    hits.resize(counts.back());
+    {
+      std::vector<uint32_t> fill(counts.begin(), counts.end() - 1);
+      for (size_t t = 0; t < mesh.triangles.size(); ++t)
+        raster(t, [&](size_t r, double tt) { hits[fill[r]++] = float(tt); });
+    }
+    size_t oddRays = 0;
+    f.pool.clear();
+    f.pool.reserve(hits.size() / 2);
+    for (size_t r = 0; r < f.rays.size(); ++r) {
+      float* b = hits.data() + counts[r];
+      float* e = hits.data() + counts[r + 1];
+      const size_t n = size_t(e - b);
+      f.rays[r].first = uint32_t(f.pool.size());
+      if (n == 0) continue;
+      if (n % 2) {
+        ++oddRays;
+        continue;
+      }
+      std::sort(b, e);
+      size_t added = 0;
+      for (size_t k = 0; k + 1 < n; k += 2) {
+        if (!(b[k + 1] > b[k])) continue;
+        if (added > 0 && f.pool.back().t1 >= b[k]) {
+          f.pool.back().t1 = std::max(f.pool.back().t1, b[k + 1]);
+        } else {
+          f.pool.push_back({b[k], b[k + 1]});
+          ++added;
+        }
+      }
+      if (added > 0xFFFF) throw InputError(source, "a ray crosses more than 65535 material segments");
+      f.rays[r].count = f.rays[r].cap = uint16_t(added);
+    }
+    if (oddRays > 0)
+      throw InputError(source, "the mesh is not closed: " + std::to_string(oddRays) + " of the " +
+                                   "xyz"[d] + " rays cross its surface an odd number of times");
+    if (f.pool.size() > 0xFFFFFFF0u) throw InputError(source, "too many dexel segments: choose a larger spacing");
+    vol.refreshTiles(d);
+  }
+  return vol;
+}
+
+void DexelVolume::refreshTiles(int d) {
+  Family& f = m_fam[d];
+  for (auto& t : f.tiles) t = DexelSegment{float(kInf), float(-kInf)};
+  for (int j = 0; j < f.nv; ++j)
+    for (int i = 0; i < f.nu; ++i) {
+      const Ray& r = f.rays[size_t(j) * size_t(f.nu) + size_t(i)];
+      if (r.count == 0) continue;
+      DexelSegment& t = f.tiles[size_t(j / kTile) * size_t(f.tilesU) + size_t(i / kTile)];
+      t.t0 = std::min(t.t0, f.pool[r.first].t0);
+      t.t1 = std::max(t.t1, f.pool[r.first + r.count - 1].t1);
+    }
+}
+
+const DexelSegment* DexelVolume::segments(int d, int i, int j, size_t& count) const {
+  const Family& f = m_fam[d];
+  if (i < 0 || j < 0 || i >= f.nu || j >= f.nv) {
+    count = 0;
+    return nullptr;
+  }
+  const Ray& r = f.rays[size_t(j) * size_t(f.nu) + size_t(i)];
+  count = r.count;
+  return f.pool.data() + r.first;
+}
+
+Vec3 DexelVolume::rayPoint(int d, int i, int j, double t) const {
+  const Family& f = m_fam[d];
+  Vec3 p;
+  p[d] = t;
+  p[(d + 1) % 3] = f.u0 + (i + 0.5) * m_h;
+  p[(d + 2) % 3] = f.v0 + (j + 0.5) * m_h;
+  return p;
+}
+
+double DexelVolume::volume(int d) const {
+  const Family& f = m_fam[d];
+  double len = 0;
+  for (const Ray& r : f.rays)
+    for (uint32_t k = 0; k < r.count; ++k) len += double(f.pool[r.first + k].t1) - double(f.pool[r.first + k].t0);
+  return len * m_h * m_h;
+}
+
+int DexelVolume::familyCount() const {
+  int n = 0;
+  for (const Family& f : m_fam) n += f.nu > 0;
+  return n;
+}
+
+double DexelVolume::volume() const {
+  double v = 0;
+  for (int d = 0; d < 3; ++d)
+    if (m_fam[d].nu > 0) v += volume(d);
+  const int n = familyCount();
+  return n ? v / n : 0.0;
+}
+
+size_t DexelVolume::segmentCount() const {
+  size_t n = 0;
+  for (const Family& f : m_fam)
+    for (const Ray& r : f.rays) n += r.count;
+  return n;
+}
+
+size_t DexelVolume::rayCount() const {
+  size_t n = 0;
+  for (const Family& f : m_fam) n += f.rays.size();
+  return n;
+}
+
+size_t DexelVolume::memoryBytes() const {
+  size_t n = sizeof(*this);
+  for (const Family& f : m_fam)
+    n += f.rays.capacity() * sizeof(Ray) + f.pool.capacity() * sizeof(DexelSegment) +
+         f.tiles.capacity() * sizeof(DexelSegment);
+  return n;
+}
+
+// ==================================================================== traversal
+// Calls fn(i, j, ray) for the rays of family d with material whose (u, v) lies in the box's
+// projection and whose tile may hold material within the box's extent along d.
+template <class Fn>
+void DexelVolume::forRaysIn(int d, const Box3& box, Fn&& fn) const {
+  const Family& f = m_fam[d];
+  if (f.nu == 0 || box.empty()) return;
+  const int ku = (d + 1) % 3, kv = (d + 2) % 3;
+  const int i0 = std::max(0, int(std::ceil((box.min[ku] - f.u0) / m_h - 0.5)));
+  const int i1 = std::min(f.nu - 1, int(std::floor((box.max[ku] - f.u0) / m_h - 0.5)));
+  const int j0 = std::max(0, int(std::ceil((box.min[kv] - f.v0) / m_h - 0.5)));
+  const int j1 = std::min(f.nv - 1, int(std::floor((box.max[kv] - f.v0) / m_h - 0.5)));
+  if (i0 > i1 || j0 > j1) return;
+  const float dlo = float(box.min[d]), dhi = float(box.max[d]);
+  for (int tj = j0 / kTile; tj <= j1 / kTile; ++tj)
+    for (int ti = i0 / kTile; ti <= i1 / kTile; ++ti) {
+      const DexelSegment& tile = f.tiles[size_t(tj) * size_t(f.tilesU) + size_t(ti)];
+      if (tile.t1 < dlo || tile.t0 > dhi) continue;
+      const int ja = std::max(j0, tj * kTile), jb = std::min(j1, tj * kTile + kTile - 1);
+      const int ia = std::max(i0, ti * kTile), ib = std::min(i1, ti * kTile + kTile - 1);
+      for (int j = ja; j <= jb; ++j)
+        for (int i = ia; i <= ib; ++i) {
+          const Ray& r = f.rays[size_t(j) * size_t(f.nu) + size_t(i)];
+          if (r.count == 0) continue;
+          if (f.pool[r.first + r.count - 1].t1 < dlo || f.pool[r.first].t0 > dhi) continue;
+          fn(i, j, r);
+        }
+    }
+}
+
+DexelQueryResult DexelVolume::interference(const Tool& tool, const Vec3& ref, const Vec3& axis, DexelHit* out,
+                                           size_t capacity) const noexcept {
+  DexelQueryResult res;
+  const double an = axis.norm();
+  if (!ref.allFinite() || !axis.allFinite() || !(an > 0)) return res;
+  const Vec3 a = axis / an;
+  const Vec3 tip = ref - tool.referenceHeight() * a;
+  BodySegment segs[kMaxBodySegments];
+  const int ns = tool.bodySegmentsInto(segs);
+  Piece body[kMaxBodySegments], cut[2];
+  Box3 all;
+  for (int k = 0; k < ns; ++k) {
+    body[k] = frustumPiece(tip + segs[k].s0 * a, a, segs[k].s1 - segs[k].s0, segs[k].r0, segs[k].r1);
+    all.extend(body[k].box.min);
+    all.extend(body[k].box.max);
+  }
+  const int nc = cutterPieces(tool, tip, a, cut);
+  for (int k = 0; k < nc; ++k) {
+    all.extend(cut[k].box.min);
+    all.extend(cut[k].box.max);
+  }
+  auto emit = [&](const Vec3& centre, const Vec3& mid, double depth, bool holder, int d) {
+    ++res.found;
+    if (holder) {
+      res.bodyHit = true;
+      res.bodyDepthMax = std::max(res.bodyDepthMax, depth);
+    } else {
+      res.cutterHit = true;
+      res.cutterDepthMax = std::max(res.cutterDepthMax, depth);
+    }
+    if (res.count < capacity) out[res.count++] = DexelHit{centre, mid, depth, holder, uint8_t(d)};
+    else res.truncated = true;
+  };
+  for (int d = 0; d < 3; ++d) {
+    const Family& f = m_fam[d];
+    if (f.nu == 0) continue;
+    Vec3 e = Vec3::Zero();
+    e[d] = 1;
+    forRaysIn(d, all, [&](int i, int j, const Ray& r) {
+      ++res.raysVisited;
+      const Vec3 o = rayPoint(d, i, j, 0);
+      const float mlo = f.pool[r.first].t0, mhi = f.pool[r.first + r.count - 1].t1;
+      // Body: one interval per piece, merged (pieces are stacked along the axis).
+      Iv ivs[kMaxBodySegments];
+      int ni = 0;
+      for (int k = 0; k < ns; ++k) {
+        const Box3& b = body[k].box;
+        const int ku = (d + 1) % 3, kv = (d + 2) % 3;
+        if (o[ku] < b.min[ku] || o[ku] > b.max[ku] || o[kv] < b.min[kv] || o[kv] > b.max[kv]) continue;
+        if (b.max[d] < mlo || b.min[d] > mhi) continue;
+        const Iv iv = pieceInterval(body[k], o, e);
+        if (iv.empty() || !(iv.hi > iv.lo)) continue;
+        int at = ni++;
+        while (at > 0 && ivs[at - 1].lo > iv.lo) {
+          ivs[at] = ivs[at - 1];
+          --at;
+        }
+        ivs[at] = iv;
+      }
+      int nm = 0;
+      for (int k = 0; k < ni; ++k) {
+        if (nm > 0 && ivs[k].lo <= ivs[nm - 1].hi) ivs[nm - 1].hi = std::max(ivs[nm - 1].hi, ivs[k].hi);
+        else ivs[nm++] = ivs[k];
+      }
+      Iv civ;
+      for (int k = 0; k < nc; ++k) civ = hull(civ, pieceInterval(cut[k], o, e));
+      if (nm == 0 && civ.empty()) return;
+      for (uint32_t s = 0; s < r.count; ++s) {
+        const DexelSegment& seg = f.pool[r.first + s];
+        const double s0 = seg.t0, s1 = seg.t1;
+        const Vec3 centre = o + 0.5 * (s0 + s1) * e;
+        for (int k = 0; k < nm; ++k) {
+          const double lo = std::max(s0, ivs[k].lo), hi = std::min(s1, ivs[k].hi);
+          if (hi > lo) emit(centre, o + 0.5 * (lo + hi) * e, hi - lo, true, d);
+        }
+        if (!civ.empty()) {
+          const double lo = std::max(s0, civ.lo), hi = std::min(s1, civ.hi);
+          if (hi > lo) emit(centre, o + 0.5 * (lo + hi) * e, hi - lo, false, d);
+        }
+      }
+    });
+  }
+  return res;
+}
+
+// ==================================================================== removal
+
+double DexelVolume::subtractRay(int d, size_t rayIndex, double a, double b) {
+  Family& f = m_fam[d];
+  Ray& r = f.rays[rayIndex];
+  const float fa = float(a), fb = float(b);
+  if (r.count == 0 || !(fb > fa)) return 0;
+  DexelSegment* s = f.pool.data() + r.first;
+  if (fb <= s[0].t0 || fa >= s[r.count - 1].t1) return 0;
+  // Segments overlapping (fa, fb): [k0, k1).
+  uint32_t k0 = 0;
+  while (k0 < r.count && s[k0].t1 <= fa) ++k0;
+  uint32_t k1 = k0;
+  while (k1 < r.count && s[k1].t0 < fb) ++k1;
+  if (k0 == k1) return 0;
+  double removed = 0;
+  for (uint32_t k = k0; k < k1; ++k) removed += double(std::min(s[k].t1, fb)) - double(std::max(s[k].t0, fa));
+  const bool keepLeft = s[k0].t0 < fa, keepRight = s[k1 - 1].t1 > fb;
+  const DexelSegment left{s[k0].t0, fa}, right{fb, s[k1 - 1].t1};
+  const uint32_t newCount = r.count - (k1 - k0) + keepLeft + keepRight;
+  if (newCount > r.cap) {
+    if (newCount > 0xFFFF) return 0; // cannot happen: a cut adds at most one segment
+    const uint32_t cap = std::min<uint32_t>(0xFFFF, std::max<uint32_t>(4, 2u * r.cap));
+    const uint32_t first = uint32_t(f.pool.size());
+    f.pool.resize(f.pool.size() + cap);
+    std::copy(f.pool.begin() + r.first, f.pool.begin() + r.first + r.count, f.pool.begin() + first);
+    f.garbage += r.cap;
+    r.first = first;
+    r.cap = uint16_t(cap);
+    s = f.pool.data() + r.first;
+  }
+  // Shift the tail, then write the kept pieces.
+  const uint32_t tail = r.count - k1;
+  const uint32_t dst = k0 + keepLeft + keepRight;
+  if (dst != k1) std::memmove(s + dst, s + k1, tail * sizeof(DexelSegment));
+  uint32_t w = k0;
+  if (keepLeft) s[w++] = left;
+  if (keepRight) s[w++] = right;
+  r.count = uint16_t(newCount);
+  return removed;
+}
+
+double DexelVolume::subtract(int d, int i, int j, double t0, double t1) {
+  const Family& f = m_fam[d];
+  if (d < 0 || d > 2 || i < 0 || j < 0 || i >= f.nu || j >= f.nv) return 0;
+  return subtractRay(d, size_t(j) * size_t(f.nu) + size_t(i), t0, t1);
+}
+
+void DexelVolume::compact(Family& f) {
+  std::vector<DexelSegment> pool;
+  pool.reserve(f.pool.size() - f.garbage);
+  for (Ray& r : f.rays) {
+    const uint32_t first = uint32_t(pool.size());
+    pool.insert(pool.end(), f.pool.begin() + r.first, f.pool.begin() + r.first + r.count);
+    r.first = first;
+    r.cap = r.count;
+  }
+  f.pool.swap(pool);
+  f.garbage = 0;
+}
+
+template <class IntervalFn>
+double DexelVolume::removeConvex(const Box3& box, IntervalFn&& interval) {
+  double removed = 0;
+  std::vector<std::pair<size_t, Iv>> cuts;
+  for (int d = 0; d < 3; ++d) {
+    Family& f = m_fam[d];
+    if (f.nu == 0) continue;
+    Vec3 e = Vec3::Zero();
+    e[d] = 1;
+    cuts.clear();
+    forRaysIn(d, box, [&](int i, int j, const Ray&) {
+      const Vec3 o = rayPoint(d, i, j, 0);
+      const Iv iv = interval(o, e);
+      if (!iv.empty() && iv.hi > iv.lo) cuts.push_back({size_t(j) * size_t(f.nu) + size_t(i), iv});
+    });
+    double len = 0;
+    for (const auto& [ray, iv] : cuts) len += subtractRay(d, ray, iv.lo, iv.hi);
+    removed += len;
+    if (f.garbage > 1024 && f.garbage * 2 > f.pool.size()) compact(f);
+  }
+  const int n = familyCount();
+  return n ? removed * m_h * m_h / n : 0.0;
+}
+
+double DexelVolume::removeAt(const Tool& tool, const Vec3& ref, const Vec3& axis) {
+  const Vec3 a = axis.normalized();
+  if (!ref.allFinite() || !a.allFinite()) throw InputError("posture", "non-finite reference point or axis");
+  Piece cut[2];
+  const int nc = cutterPieces(tool, ref - tool.referenceHeight() * a, a, cut);
+  Box3 box;
+  for (int k = 0; k < nc; ++k) {
+    box.extend(cut[k].box.min);
+    box.extend(cut[k].box.max);
+  }
+  return removeConvex(box, [&](const Vec3& o, const Vec3& e) {
+    Iv iv;
+    for (int k = 0; k < nc; ++k) iv = hull(iv, pieceInterval(cut[k], o, e));
+    return iv;
+  });
+}
+
+namespace {
+
+Vec3 slerpUnit(const Vec3& a, const Vec3& b, double t) {
+  const double c = std::clamp(a.dot(b), -1.0, 1.0);
+  const double th = std::acos(c);
+  if (th < 1e-9) return (a + t * (b - a)).normalized();
+  if (th > kPi - 1e-6) { // opposite: turn about any perpendicular
+    const Vec3 p = a.unitOrthogonal();
+    return (std::cos(kPi * t) * a + std::sin(kPi * t) * p).normalized();
+  }
+  const double s = std::sin(th);
+  return (std::sin((1 - t) * th) / s * a + std::sin(t * th) / s * b).normalized();
+}
+
+// Line interval of the ball-end cutter (capsule from ball centre C to C + (L - r) a, radius r)
+// translated from C0 to C1 with the axis a fixed, cut by the higher flute-top plane: the
+// parallelogram P = {C0 + x u + y m : x, y in [0,1]} (u = (L - r) a, m = C1 - C0) grown by r
+// is the prism over P (|height| <= r) and the capsules around P's four edges.
+struct BallSweep {
+  Vec3 C0, u, m, a, n, du, dm;
+  double r = 0, top = 0;
+  bool flat = false; // P has no area: the edge capsules cover the sweep
+  BallSweep(const Vec3& c0, const Vec3& c1, const Vec3& axis, double radius, double flankLen)
+      : C0(c0), u(flankLen * axis), m(c1 - c0), a(axis), r(radius) {
+    top = std::max(c0.dot(axis), c1.dot(axis)) + flankLen;
+    const Vec3 nn = u.cross(m);
+    flat = !(nn.norm() > 1e-9 * std::max(1e-9, u.norm() * m.norm())) || u.norm() < 1e-12 || m.norm() < 1e-12;
+    if (!flat) {
+      n = nn.normalized();
+      // Dual basis in the plane: du.u = 1, du.m = 0, dm.m = 1, dm.u = 0.
+      const double uu = u.dot(u), um = u.dot(m), mm = m.dot(m), det = uu * mm - um * um;
+      du = (mm * u - um * m) / det;
+      dm = (uu * m - um * u) / det;
+    }
+  }
+  Iv operator()(const Vec3& o, const Vec3& e) const {
+    Iv iv = hull(hull(lineCapsule(o, e, C0, C0 + u, r), lineCapsule(o, e, C0 + m, C0 + m + u, r)),
+                 hull(lineCapsule(o, e, C0, C0 + m, r), lineCapsule(o, e, C0 + u, C0 + u + m, r)));
+    if (!flat) {
+      Iv prism = lineSlab(o, e, C0, n, -r, r);
+      if (!prism.empty()) prism = meet(prism, lineSlab(o, e, C0, du, 0, 1));
+      if (!prism.empty()) prism = meet(prism, lineSlab(o, e, C0, dm, 0, 1));
+      iv = hull(iv, prism);
+    }
+    if (iv.empty()) return iv;
+    return meet(iv, lineHalfSpace(o, e, Vec3::Zero(), a, top));
+  }
+};
+
+} // namespace
+
+double DexelVolume::removeSweep(const Tool& tool, const Vec3& ref0, const Vec3& axis0, const Vec3& ref1,
+                                const Vec3& axis1, double tol) {
+  if (!ref0.allFinite() || !ref1.allFinite() || !axis0.allFinite() || !axis1.allFinite() || !(axis0.norm() > 0) ||
+      !(axis1.norm() > 0))
+    throw InputError("posture", "non-finite reference point or zero axis in a sweep");
+  if (!(tol > 0)) throw InputError("sweep", "the tolerance must be > 0");
+  const Vec3 a0 = axis0.normalized(), a1 = axis1.normalized();
+  const double r = tool.radius(), L = tool.fluteLength, hRef = tool.referenceHeight();
+  const double theta = std::acos(std::clamp(a0.dot(a1), -1.0, 1.0));
+  // Farthest point of the cutting portion from the reference point (rotation lever).
+  const double rmax = tool.cutterRadiusAt(L);
+  const double lever = tool.kind == CutterKind::Ball
+                           ? std::hypot(L - r, r) // the ball turns into itself
+                           : std::max(std::hypot(hRef, rmax), std::hypot(L - hRef, rmax));
+  const int rotSteps = theta > 0 ? std::max(1, int(std::ceil(theta * lever / tol))) : 1;
+  double removed = 0;
+  if (tool.kind == CutterKind::Ball) {
+    for (int k = 0; k < rotSteps; ++k) {
+      const double t0 = double(k) / rotSteps, t1 = double(k + 1) / rotSteps;
+      const Vec3 a = slerpUnit(a0, a1, t0);
+      const Vec3 c0 = ref0 + t0 * (ref1 - ref0), c1 = ref0 + t1 * (ref1 - ref0);
+      const BallSweep sweep(c0, c1, a, r, std::max(0.0, L - r));
+      Box3 box = capsuleBox(c0, c1, r);
+      Box3 b2 = capsuleBox(c0 + sweep.u, c1 + sweep.u, r);
+      box.extend(b2.min);
+      box.extend(b2.max);
+      removed += removeConvex(box, sweep);
+    }
+    return removed;
+  }
+  // Other cutters: static placements at most 2 tol apart (translation) and within tol (turn).
+  const double move = (ref1 - ref0).norm();
+  const int steps = std::max(rotSteps, std::max(1, int(std::ceil(move / tol))));
+  if (steps > 10000000) throw InputError("sweep", "the move needs more than 10 million samples at this tolerance");
+  for (int k = 0; k <= steps; ++k) {
+    const double t = double(k) / steps;
+    removed += removeAt(tool, ref0 + t * (ref1 - ref0), slerpUnit(a0, a1, t));
+  }
+  return removed;
+}
+
+} // namespace hc
