@@ -1,5 +1,5 @@
 // hapticam bench collision PART --tool SPEC [--postures N] [--k 26] [--brute N] [--fcl-distance N]
-//   [--json]
+//   [--tolerance MM] [--no-fcl] [--json]
 // Random postures near the surface (reference point offset by r along the surface normal of a
 // random surface point, axis within 60 deg of the normal, fixed seed). Times each query kind on
 // the same postures and prints median, p99 and max microseconds per query: exact (boolean and
@@ -144,6 +144,7 @@ int runBenchCollision(Args& a) {
   const long nFclDist = a.integer("fcl-distance", 100);
   const double tolerance = a.number("tolerance", 0.05);
   const bool json = a.flag("json");
+  const bool noFcl = a.flag("no-fcl");
   a.finish();
   if (!toolText) throw InputError("argument", "--tool SPEC is required (e.g. ball:d=6,flute=20,shank=40)");
   if (n < 1 || n > 10000000) throw InputError("argument", "--postures must be 1..10000000");
@@ -235,8 +236,9 @@ int runBenchCollision(Args& a) {
     agreement["points_vs_brute_points"] = double(agreeBruteP) / double(nb);
   }
   double fclObbBuildMs = 0, fclKdopBuildMs = 0;
+  (void)noFcl;
 #ifdef HC_HAVE_FCL
-  {
+  if (!noFcl) {
     std::vector<double> vtx(3 * part->mesh().vertexCount());
     for (size_t i = 0; i < part->mesh().vertexCount(); ++i)
       for (int c = 0; c < 3; ++c) vtx[3 * i + c] = part->mesh().vertices[i][c];
@@ -339,7 +341,7 @@ int runBenchCollision(Args& a) {
 hc::app::CommandRegistrar s_reg{
     {"bench collision", "time the collision queries (exact, points, marking, brute force, FCL)",
      "bench collision PART --tool SPEC [--postures N] [--k 26] [--brute N] [--fcl-distance N] "
-     "[--tolerance MM] [--json]",
+     "[--tolerance MM] [--no-fcl] [--json]",
      runBenchCollision}};
 
 } // namespace

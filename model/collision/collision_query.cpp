@@ -200,7 +200,18 @@ inline double nodeBound(const KdopTree& tree, uint32_t n, const FrustumCtx& c, d
   const double gn = g.norm();
   if (!(gn > 1e-12)) return lb;
   g /= d < 0 ? -gn : gn;
-  return std::max(lb, d - (std::abs(g.x()) * half.x() + std::abs(g.y()) * half.y() + std::abs(g.z()) * half.z()));
+  // Convexity: sdf(x) >= d + g.(x - centre) over the node; bound g.(x - centre) by the box, and
+  // by the node's normal slab for the part of g along its direction (thin for surface patches).
+  double best = std::max(lb, d - (std::abs(g.x()) * half.x() + std::abs(g.y()) * half.y() + std::abs(g.z()) * half.z()));
+  if (const float* ns = tree.normalSlab(n)) {
+    const Vec3 m(ns[0], ns[1], ns[2]);
+    const double alpha = g.dot(m) / m.squaredNorm();
+    const Vec3 p = g - alpha * m;
+    const double mc = m.dot(centre);
+    const double along = alpha >= 0 ? alpha * (double(ns[3]) - mc) : alpha * (double(ns[4]) - mc);
+    best = std::max(best, d + along - (std::abs(p.x()) * half.x() + std::abs(p.y()) * half.y() + std::abs(p.z()) * half.z()));
+  }
+  return best;
 }
 
 // Depth-first search of the subtree under root (nearer child first); the boolean query, and

@@ -161,6 +161,7 @@ void KdopTree::build(std::vector<Vec3>& centroids, int k, SlabOfPrim&& slabOfPri
 }
 
 void KdopTree::buildPoints(const std::vector<Vec3>& points, int k) {
+  m_normalSlabs.clear();
   std::vector<Vec3> c = points;
   build(c, k, [&](uint32_t p, const std::vector<Vec3>& dirs, double* ext) {
     const Vec3& v = points[p];
@@ -187,6 +188,76 @@ void KdopTree::buildTriangles(const std::vector<Vec3>& vertices, const std::vect
       }
     }
   });
+  buildNormalSlabs(vertices, tris);
+}
+
+namespace {
+// Outward rounding with a margin for the double arithmetic before it.
+float slabLo(double v) { return roundDown(v - 1e-12 * (1.0 + std::abs(v))); }
+float slabHi(double v) { return roundUp(v + 1e-12 * (1.0 + std::abs(v))); }
+} // namespace
+
+void KdopTree::buildNormalSlabs(const std::vector<Vec3>& vertices, const std::vector<std::array<uint32_t, 3>>& tris) {
+  const size_t nn = m_nodes.size();
+  m_normalSlabs.assign(nn * kNormalSlab, 0.0f);
+  std::vector<Vec3> areaNormal(nn, Vec3::Zero());
+  // Children always have larger indices than their parent: one backward pass.
+  for (size_t ni = nn; ni-- > 0;) {
+    const Node& nd = m_nodes[ni];
+    float* out = &m_normalSlabs[ni * kNormalSlab];
+    Vec3 sum = Vec3::Zero();
+    if (nd.count != 0) {
+      for (uint32_t j = nd.first; j < nd.first + nd.count; ++j) {
+        const auto& t = tris[m_prims[j]];
+        sum += (vertices[t[1]] - vertices[t[0]]).cross(vertices[t[2]] - vertices[t[0]]);
+      }
+    } else {
+      sum = areaNormal[nd.first] + areaNormal[nd.first + 1];
+    }
+    areaNormal[ni] = sum;
+    const double sn = sum.norm();
+    const Vec3 unit = sn > 0 && std::isfinite(sn) ? Vec3(sum / sn) : Vec3(0, 0, 1);
+    for (int i = 0; i < 3; ++i) out[i] = float(unit[i]);
+    const Vec3 n(out[0], out[1], out[2]); // the stored direction, exactly
+    double lo = kInf, hi = -kInf;
+    if (nd.count != 0) {
+      for (uint32_t j = nd.first; j < nd.first + nd.count; ++j)
+        for (uint32_t v : tris[m_prims[j]]) {
+          const double d = n.dot(vertices[v]);
+          lo = std::min(lo, d);
+          hi = std::max(hi, d);
+        }
+    } else {
+      // Each child lies in its box and its own normal slab: bound n.x over that intersection.
+      for (uint32_t ch = nd.first; ch <= nd.first + 1; ++ch) {
+        const float* s = slabs(ch);
+        const float* cs = &m_normalSlabs[size_t(ch) * kNormalSlab];
+        const Vec3 c(0.5 * (double(s[0]) + s[1]), 0.5 * (double(s[2]) + s[3]), 0.5 * (double(s[4]) + s[5]));
+        const Vec3 half(0.5 * (double(s[1]) - s[0]), 0.5 * (double(s[3]) - s[2]), 0.5 * (double(s[5]) - s[4]));
+        const Vec3 m(cs[0], cs[1], cs[2]);
+        const double nc = n.dot(c);
+        // Box alone.
+        const double boxR = std::abs(n.x()) * half.x() + std::abs(n.y()) * half.y() + std::abs(n.z()) * half.z();
+        double a = nc - boxR, b = nc + boxR;
+        // Child slab along m plus the box for the rest of n.
+        const double mm = m.squaredNorm();
+        if (mm > 0) {
+          const double alpha = n.dot(m) / mm;
+          const Vec3 perp = n - alpha * m;
+          const double pr = std::abs(perp.x()) * half.x() + std::abs(perp.y()) * half.y() + std::abs(perp.z()) * half.z();
+          const double mc = m.dot(c);
+          const double l = double(cs[3]) - mc, h = double(cs[4]) - mc;
+          const double lo2 = alpha >= 0 ? alpha * l : alpha * h, hi2 = alpha >= 0 ? alpha * h : alpha * l;
+          a = std::max(a, nc + lo2 - pr);
+          b = std::min(b, nc + hi2 + pr);
+        }
+        lo = std::min(lo, a);
+        hi = std::max(hi, b);
+      }
+    }
+    out[3] = slabLo(lo);
+    out[4] = slabHi(hi);
+  }
 }
 
 } // namespace hc

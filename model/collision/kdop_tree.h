@@ -43,9 +43,18 @@ public:
     }
     return g;
   }
+  // Triangle trees only (nullptr for point trees): a slab along one direction fitted to the
+  // node's surface patch, as (nx, ny, nz, lo, hi): every point of the node's triangles has
+  // lo <= n.x <= hi for this n (not necessarily unit). Near-planar patches give thin slabs, so
+  // distance bounds along the surface normal are second order in the node size.
+  const float* normalSlab(uint32_t n) const {
+    return m_normalSlabs.empty() ? nullptr : &m_normalSlabs[size_t(n) * kNormalSlab];
+  }
+  static constexpr int kNormalSlab = 5;
   // Bytes held by the tree.
   size_t memoryBytes() const {
-    return m_nodes.size() * sizeof(Node) + m_slabs.size() * sizeof(float) + m_prims.size() * sizeof(uint32_t);
+    return m_nodes.size() * sizeof(Node) + m_slabs.size() * sizeof(float) + m_prims.size() * sizeof(uint32_t) +
+           m_normalSlabs.size() * sizeof(float);
   }
   // Maximum depth of the tree (root = 1); traversal stacks hold depth+1 entries.
   int depth() const { return m_depth; }
@@ -53,6 +62,7 @@ public:
   static constexpr uint32_t kLeafSize = 4;
 
 private:
+  void buildNormalSlabs(const std::vector<Vec3>& vertices, const std::vector<std::array<uint32_t, 3>>& tris);
   template <class SlabOfPrim>
   void build(std::vector<Vec3>& centroids, int k, SlabOfPrim&& slabOfPrim);
   int m_k = 26;
@@ -60,6 +70,7 @@ private:
   std::vector<Node> m_nodes;
   std::vector<float> m_slabs; // k floats per node: min_0, max_0, min_1, max_1, ...
   std::vector<uint32_t> m_prims;
+  std::vector<float> m_normalSlabs; // kNormalSlab floats per node (triangle trees)
 };
 
 } // namespace hc
