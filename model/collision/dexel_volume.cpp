@@ -505,10 +505,11 @@ size_t DexelVolume::memoryBytes() const {
 }
 
 // ==================================================================== traversal
-// Calls fn(i, j, ray) for the rays of family d with material whose (u, v) lies in the box's
-// projection and whose tile may hold material within the box's extent along d.
-template <class Fn>
-void DexelVolume::forRaysIn(int d, const Box3& box, Fn&& fn) const {
+// Visits the rays of family d with material whose (u, v) lies in the box's projection. Per tile,
+// tileFn(uvBox, t0, t1) (the tile's ray centres and material range along d) returns a mask of
+// the shape's pieces that may meet it (0: skip the tile); rayFn(i, j, ray, mask) gets the rest.
+template <class TileFn, class RayFn>
+void DexelVolume::forRaysIn(int d, const Box3& box, TileFn&& tileFn, RayFn&& rayFn) const {
   const Family& f = m_fam[d];
   if (f.nu == 0 || box.empty()) return;
   const int ku = (d + 1) % 3, kv = (d + 2) % 3;
@@ -517,19 +518,21 @@ void DexelVolume::forRaysIn(int d, const Box3& box, Fn&& fn) const {
   const int j0 = std::max(0, int(std::ceil((box.min[kv] - f.v0) / m_h - 0.5)));
   const int j1 = std::min(f.nv - 1, int(std::floor((box.max[kv] - f.v0) / m_h - 0.5)));
   if (i0 > i1 || j0 > j1) return;
-  const float dlo = float(box.min[d]), dhi = float(box.max[d]);
   for (int tj = j0 / kTile; tj <= j1 / kTile; ++tj)
     for (int ti = i0 / kTile; ti <= i1 / kTile; ++ti) {
       const DexelSegment& tile = f.tiles[size_t(tj) * size_t(f.tilesU) + size_t(ti)];
-      if (tile.t1 < dlo || tile.t0 > dhi) continue;
+      if (!(tile.t1 >= tile.t0)) continue;
       const int ja = std::max(j0, tj * kTile), jb = std::min(j1, tj * kTile + kTile - 1);
       const int ia = std::max(i0, ti * kTile), ib = std::min(i1, ti * kTile + kTile - 1);
+      const double uLo = f.u0 + (ia + 0.5) * m_h, uHi = f.u0 + (ib + 0.5) * m_h;
+      const double vLo = f.v0 + (ja + 0.5) * m_h, vHi = f.v0 + (jb + 0.5) * m_h;
+      const uint32_t mask = tileFn(uLo, uHi, vLo, vHi, double(tile.t0), double(tile.t1));
+      if (!mask) continue;
       for (int j = ja; j <= jb; ++j)
         for (int i = ia; i <= ib; ++i) {
           const Ray& r = f.rays[size_t(j) * size_t(f.nu) + size_t(i)];
           if (r.count == 0) continue;
-          if (f.pool[r.first + r.count - 1].t1 < dlo || f.pool[r.first].t0 > dhi) continue;
-          fn(i, j, r);
+          rayFn(i, j, r, mask);
         }
     }
 }
@@ -572,18 +575,46 @@ DexelQueryResult DexelVolume::interference(const Tool& tool, const Vec3& ref, co
     if (f.nu == 0) continue;
     Vec3 e = Vec3::Zero();
     e[d] = 1;
-    forRaysIn(d, all, [&](int i, int j, const Ray& r) {
-      ++res.raysVisited;
+    const int ku = (d + 1) % 3, kv = (d + 2) % 3;
+    // Pieces 0..ns-1: body; ns..ns+nc-1: cutter.
+    const Piece* pieces[kMaxBodySegments + 2];
+    for (int k = 0; k < ns; ++k) pieces[k] = &body[k];
+    for (int k = 0; k < nc; ++k) pieces[ns + k] = &cut[k];
+    const int np = ns + nc;
+    auto tileFn = [&](double uLo, double uHi, double vLo, double vHi, double t0, double t1) {
+      uint32_t m = 0;
+      for (int k = 0; k < np; ++k) {
+        const Box3& b = pieces[k]->box;
+        if (b.max[ku] < uLo || b.min[ku] > uHi || b.max[kv] < vLo || b.min[kv] > vHi || b.max[d] < t0 || b.min[d] > t1)
+          continue;
+        m |= 1u << k;
+      }
+      return m;
+    };
+    Iv ivs[kMaxBodySegments];
+    forRaysIn(d, all, tileFn, [&](int i, int j, const Ray& r, uint32_t mask) {
       const Vec3 o = rayPoint(d, i, j, 0);
-      const float mlo = f.pool[r.first].t0, mhi = f.pool[r.first + r.count - 1].t1;
-      // Body: one interval per piece, merged (pieces are stacked along the axis).
-      Iv ivs[kMaxBodySegments];
-      int ni = 0;
-      for (int k = 0; k < ns; ++k) {
-        const Box3& b = body[k].box;
-        const int ku = (d + 1) % 3, kv = (d + 2) % 3;
+      const double mlo = f.pool[r.first].t0, mhi = f.pool[r.first + r.count - 1].t1;
+      // Pieces whose box holds this ray and reaches its material.
+      uint32_t live = 0;
+      for (int k = 0; k < np; ++k) {
+        if (!(mask >> k & 1u)) continue;
+        const Box3& b = pieces[k]->box;
         if (o[ku] < b.min[ku] || o[ku] > b.max[ku] || o[kv] < b.min[kv] || o[kv] > b.max[kv]) continue;
         if (b.max[d] < mlo || b.min[d] > mhi) continue;
+        bool near = r.count == 1;
+        for (uint32_t s = 0; s < r.count && !near; ++s) {
+          const DexelSegment& g = f.pool[r.first + s];
+          near = double(g.t1) >= b.min[d] && double(g.t0) <= b.max[d];
+        }
+        if (near) live |= 1u << k;
+      }
+      if (!live) return;
+      ++res.raysVisited;
+      // Body: one interval per piece, merged (pieces are stacked along the axis).
+      int ni = 0;
+      for (int k = 0; k < ns; ++k) {
+        if (!(live >> k & 1u)) continue;
         const Iv iv = pieceInterval(body[k], o, e);
         if (iv.empty() || !(iv.hi > iv.lo)) continue;
         int at = ni++;
@@ -599,7 +630,8 @@ DexelQueryResult DexelVolume::interference(const Tool& tool, const Vec3& ref, co
         else ivs[nm++] = ivs[k];
       }
       Iv civ;
-      for (int k = 0; k < nc; ++k) civ = hull(civ, pieceInterval(cut[k], o, e));
+      for (int k = 0; k < nc; ++k)
+        if (live >> (ns + k) & 1u) civ = hull(civ, pieceInterval(cut[k], o, e));
       if (nm == 0 && civ.empty()) return;
       for (uint32_t s = 0; s < r.count; ++s) {
         const DexelSegment& seg = f.pool[r.first + s];
@@ -690,7 +722,11 @@ double DexelVolume::removeConvex(const Box3& box, IntervalFn&& interval) {
     Vec3 e = Vec3::Zero();
     e[d] = 1;
     cuts.clear();
-    forRaysIn(d, box, [&](int i, int j, const Ray&) {
+    auto tileFn = [&](double, double, double, double, double t0, double t1) {
+      return uint32_t(box.max[d] >= t0 && box.min[d] <= t1);
+    };
+    forRaysIn(d, box, tileFn, [&](int i, int j, const Ray& r, uint32_t) {
+      if (double(f.pool[r.first + r.count - 1].t1) < box.min[d] || double(f.pool[r.first].t0) > box.max[d]) return;
       const Vec3 o = rayPoint(d, i, j, 0);
       const Iv iv = interval(o, e);
       if (!iv.empty() && iv.hi > iv.lo) cuts.push_back({size_t(j) * size_t(f.nu) + size_t(i), iv});

@@ -27,9 +27,10 @@
 // portion. Each overlap of one material segment with one portion's interval along the ray gives
 // one DexelHit: the penetration length along the ray, the centre of the intersected dexel element
 // (the material segment) and the mid point of the intersected part — the DexelContact of
-// haptics/force_torque.h (eqs. 9-11). Only rays inside the tool's projected outline are visited
-// (per row, the exact interval of the projected bounding capsule of each body piece). The query
-// is const, allocates nothing, and writes at most `capacity` hits (truncated reports the rest).
+// haptics/force_torque.h (eqs. 9-11). The rays visited are restricted by each tool piece's
+// axis-aligned bounds (shank, each holder, the cutter's parts), tested against tiles of 8 x 8 rays
+// that keep the range of their material along the rays, then against each ray. The query is
+// const, allocates nothing, and writes at most `capacity` hits (truncated reports the rest).
 //
 // Removal (removeSweep()): the material swept by the cutting portion between two postures.
 //   ball-end: exact for the fixed axis: the cutter (ball + flank cylinder up to the flute top) is
@@ -84,7 +85,7 @@ struct DexelQueryResult {
   bool cutterHit = false;    // the cutting portion meets material
   double bodyDepthMax = 0;   // longest body penetration along any ray [mm]
   double cutterDepthMax = 0;
-  size_t raysVisited = 0;    // rays inside the projected outline (work done)
+  size_t raysVisited = 0;    // rays tested exactly (inside a piece's bounds, near its material)
 };
 
 // The geometric centres of the two portions (eq. 10): the holder portion is the shank plus
@@ -167,8 +168,8 @@ private:
   void refreshTiles(int d);
   void compact(Family& f);
   int familyCount() const;
-  template <class Fn>
-  void forRaysIn(int d, const Box3& box, Fn&& fn) const;
+  template <class TileFn, class RayFn>
+  void forRaysIn(int d, const Box3& box, TileFn&& tileFn, RayFn&& rayFn) const;
   double subtractRay(int d, size_t rayIndex, double t0, double t1);
   // Removes from every ray the interval interval(o, e) of a convex shape inside `box`; returns
   // the mean removed volume over the families.
