@@ -57,6 +57,11 @@ public:
   // The axis the hand wants when nothing blocks it (unit).
   void setPreferredAxis(const Vec3& axis) { m_preferredAxis = axis.normalized(); }
   void setOracle(AxisOracle oracle) { m_oracle = std::move(oracle); }
+  // The direction the hand presses in (unit; zero length: ignored). Not while the servo runs
+  // unless the caller steps the device itself (the session runner does).
+  void setPressDirection(const Vec3& d) {
+    if (d.allFinite() && d.norm() > 1e-12) m_params.pressDirection = d.normalized();
+  }
 
   // The target point at time t (before delay and filtering).
   Vec3 target(double t) const;

@@ -62,6 +62,13 @@ int32_t ManualController::nearestIndex(const Vec3& p) noexcept {
     const double d = (m_cl[size_t(i)] - p).squaredNorm();
     if (d < bd) { bd = d; best = i; }
   }
+  if (bd > 4.0 && (lo > 0 || hi < n)) {
+    // Far from everything in the window (the hand went back or jumped): search the whole path.
+    for (int32_t i = 0; i < n; ++i) {
+      const double d = (m_cl[size_t(i)] - p).squaredNorm();
+      if (d < bd) { bd = d; best = i; }
+    }
+  }
   m_lastIndex = best;
   return best;
 }
@@ -75,10 +82,13 @@ void ManualController::step(const ServoInput& in, ServoOutput& out) noexcept {
   m_wasColliding = colliding;
   out.toolAxis = axis;
 
-  // The freeze: begins where the collision is first seen, ends when the state says free.
+  // The freeze: begins where the collision is first seen (not while paused: the hand is moving
+  // the pen elsewhere), ends when the state says free.
+  const bool wasFrozen = m_frozen;
   if (!colliding) m_suspended = false;
-  if (colliding && !m_frozen && !m_suspended) {
+  if (colliding && !m_frozen && !m_suspended && !m_s.paused) {
     m_frozen = true;
+    m_anchorContact = m_proxy.engaged() && m_proxy.contact();
     m_anchor = m_proxy.engaged() ? m_proxy.position() : x;
   } else if (!colliding) {
     m_frozen = false;
@@ -112,10 +122,24 @@ void ManualController::step(const ServoInput& in, ServoOutput& out) noexcept {
     }
   }
 
-  // Recording: in contact, free at this very pose, moved or turned enough (or the button).
+  // Recording. The tick the freeze lets go, the pose it held (in contact, now free at this axis:
+  // the pen was turned clear) is recorded before the tool follows the hand.
   const bool button = m_recordButton;
   m_recordButton = false;
-  if (!m_s.paused && !m_frozen && out.contact &&
+  const bool releasedHere = wasFrozen && !m_frozen && m_anchorContact && !m_s.paused &&
+                            modes::stateAt(in.collision, m_anchor, axis, m_params.freshTol_mm, m_params.freshTolDeg) &&
+                            !in.collision.collides;
+  if (releasedHere) {
+    out.record = true;
+    fillRecord(out.posture, m_anchor, axis, in.time_s, Mode::Manual, kFlagContact | m_pendingFlags, 0);
+    out.posture.clIndex = nearestIndex(m_anchor);
+    m_pendingFlags = 0;
+    m_haveRecord = true;
+    m_lastPos = m_anchor;
+    m_lastAxis = out.posture.axis;
+    m_s.recorded++;
+    m_s.index = out.posture.clIndex;
+  } else if (!m_s.paused && !m_frozen && out.contact &&
       modes::stateAt(in.collision, out.toolPosition, axis, m_params.freshTol_mm, m_params.freshTolDeg) &&
       !in.collision.collides) {
     const bool moved = !m_haveRecord || (out.toolPosition - m_lastPos).norm() > m_params.recordDistance_mm ||

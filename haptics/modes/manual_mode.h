@@ -4,16 +4,20 @@
 // frozen (heavy hold at the pose where it began, the proxy stops) while the shank or holder
 // collides, and free again once the pen is turned clear. A posture is recorded when the tool is
 // in contact, free (body-collision state computed at this pose), and has moved more than
-// recordDistance_mm or turned more than recordAngleDeg since the last record.
+// recordDistance_mm or turned more than recordAngleDeg since the last record; the tick a freeze
+// lets go (the pen turned clear), the held pose is recorded first (in contact and free there),
+// then the tool follows the hand, wherever it has gone meanwhile.
 //
 // With a CL path (optional), each record carries the index of the nearest CL point (searched in
 // a window around the previous one, no allocation on the servo thread).
 // Commands: SetGuidePlane / ClearGuidePlane (as ProxyController), Release (while frozen: the
 // hand takes the pen away where no turn frees it; the freeze lets go until the pose is free
 // again, nothing is recorded meanwhile), kModeRecord (record
-// now when in contact and free), kModePause / kModeResume, kModeSetGhost.
+// now when in contact and free), kModePause / kModeResume (while paused nothing is recorded and no
+// new freeze begins: the hand is moving the pen elsewhere), kModeSetGhost.
 #include "haptics/god_object_proxy.h"
 #include "haptics/modes/mode_controller.h"
+#include "haptics/modes/point_hold.h"
 #include "haptics/proxy_controller.h"
 #include <vector>
 
@@ -53,6 +57,7 @@ private:
   int32_t m_lastIndex = -1;
   bool m_frozen = false;
   Vec3 m_anchor = Vec3::Zero();
+  bool m_anchorContact = false; // the freeze began in contact (the proxy on the CL surface)
   bool m_wasColliding = false;
   bool m_suspended = false; // Release while frozen: no freeze until the state is free again
   bool m_haveRecord = false;

@@ -122,7 +122,9 @@ SessionResult runSession(const SessionSetup& s) {
   std::vector<uint8_t> ghostValid(n, 0);
   std::vector<uint8_t> testCollides(n, 0);
   OrientResult solved;
-  if (s.mode == Mode::Snap || s.mode == Mode::Auto) {
+  // The batch solve gives the ghost tool per CL point: snap and manual (the operator's first
+  // oracle in both hand modes) and the axes of auto.
+  if (s.mode == Mode::Snap || s.mode == Mode::Auto || s.mode == Mode::Manual) {
     solved = solveOrientations(s.scene, s.tool, s.path, orient);
     size_t k = 0;
     for (const auto& pass : solved.passes)
@@ -210,21 +212,65 @@ SessionResult runSession(const SessionSetup& s) {
   // Manual: the hand traces the route (CL points in order).
   if (s.mode == Mode::Manual) op->setPath(flat.cl, s.traceSpeed_mm_s, 0.0);
 
+  // "Done", one rule for manual and snap: a CL point is done once a record that is free by the
+  // exact query has it as its nearest CL point and lies within doneTol of it. The operator's eyes
+  // see the same (the recorded trace on the screen) and the statistics count it.
+  const double doneTol = s.doneTol_mm > 0 ? s.doneTol_mm : medianStep(flat);
+  std::vector<uint8_t> done(n, 0), givenUp(n, 0), returnsTo(n, 0);
+  size_t doneCount = 0;
+  int32_t open = 0;     // the first CL point neither done nor given up (never decreases)
+  int32_t furthest = 0; // the furthest CL point the tool has reached (manual)
+  SceneResult exact;
+  auto nearestCl = [&](const Vec3& q, int32_t hint, int32_t window) -> int32_t {
+    int32_t lo = 0, hi = int32_t(n);
+    if (hint >= 0) {
+      lo = std::max(0, hint - window);
+      hi = std::min(int32_t(n), hint + window + 1);
+    }
+    int32_t best = -1;
+    double bd = kInf;
+    for (int32_t k = lo; k < hi; ++k) {
+      const double d = (flat.cl[size_t(k)] - q).squaredNorm();
+      if (d < bd) {
+        bd = d;
+        best = k;
+      }
+    }
+    return best;
+  };
+  auto absorb = [&](const Posture& q) {
+    result.postures.push_back(q);
+    if (s.onPosture) s.onPosture(q);
+    if ((s.mode != Mode::Manual && s.mode != Mode::Snap) || q.clIndex < 0) return;
+    const int32_t k = nearestCl(q.position, q.clIndex, 8);
+    if (k < 0 || done[size_t(k)] || (flat.cl[size_t(k)] - q.position).norm() > doneTol) return;
+    queryScene(s.scene, s.tool, q.position, q.axis.normalized(), yesNo, exact);
+    if (exact.collides) return;
+    done[size_t(k)] = 1;
+    ++doneCount;
+  };
+
   // ---- the operator's eyes
   std::mt19937_64 rng(s.seed * 0x9E3779B97F4A7C15ull + 17);
   double blockedSince = -1, nextLook = 0, answerAt = -1;
   int attempts = 0;
-  Vec3 answer = Vec3::UnitZ();
+  Vec3 answer = Vec3::UnitZ(), blockAxis = Vec3::UnitZ();
   int32_t lastIndex = -2;
   bool handPaused = false;
   bool suspendedUntilFree = false;
+  bool returning = false;
+  int32_t returnTo = -1;
   double freeSince = 0;
   const double reaction = hp.reactionDelay_s;
-  auto ask = [&](const ModeStatus& ms, const Vec3& toolPos, const Vec3& axis, Vec3& out) -> bool {
+  // The oracle (the ghost tool), the same for both hand modes: on the first two looks the batch
+  // solver's axis at the CL point nearest the held pose (snap: the current snap point), then, or
+  // where the batch found none, the solver's best free axis at the held pose near the pen's axis
+  // (verify: near the asked axis), which the GUI would show as the ghost at that pose.
+  auto ask = [&](const ModeStatus& ms, const Vec3& toolPos, const Vec3& axis, int32_t clIndex, Vec3& out) -> bool {
     ++st.oracleCalls;
-    if (s.mode == Mode::Snap) {
-      out = ms.ghostAxis;
-      return ms.ghostValid;
+    if (!verify && attempts < 2 && clIndex >= 0 && ghostValid[size_t(clIndex)]) {
+      out = ghost[size_t(clIndex)];
+      return true;
     }
     const Vec3 near = verify && ms.targetAxisValid ? ms.targetAxis : axis;
     const AxisQuery q = bestFreeAxis(s.scene, s.tool, toolPos, near, orient);
@@ -240,9 +286,24 @@ SessionResult runSession(const SessionSetup& s) {
     out = q.axis;
     return q.found;
   };
+  auto post = [&](ServoCommand::Kind kind, int32_t code) {
+    ServoCommand c;
+    c.kind = kind;
+    c.code = code;
+    servo.post(c);
+  };
+  double t = 0;
+  // Manual: trace the route on from CL point `from` (the target starts after the reaction delay).
+  auto traceFrom = [&](int32_t from) {
+    std::vector<Vec3> rest{op->intended()};
+    rest.insert(rest.end(), flat.cl.begin() + long(std::clamp(from, 0, int32_t(n) - 1)), flat.cl.end());
+    op->setPath(std::move(rest), s.traceSpeed_mm_s, t);
+  };
+  auto giveUp = [&](int32_t k) {
+    if (k >= 0 && k < int32_t(n)) givenUp[size_t(k)] = 1;
+  };
 
   const size_t maxTicks = size_t(std::ceil(s.seconds / s.dt_s));
-  double t = 0;
   Posture p;
   bool finished = false;
   size_t tick = 0;
@@ -253,10 +314,7 @@ SessionResult runSession(const SessionSetup& s) {
     }
     servo.stepOnce(s.dt_s);
     t = double(tick + 1) * s.dt_s;
-    while (servo.popPosture(p)) {
-      result.postures.push_back(p);
-      if (s.onPosture) s.onPosture(p);
-    }
+    while (servo.popPosture(p)) absorb(p);
     const ModeStatus& ms = ctrl->status();
     if (ms.finished) {
       finished = true;
@@ -277,8 +335,38 @@ SessionResult runSession(const SessionSetup& s) {
       }
     }
 
+    int32_t handIndex = -1;
+    if (s.mode == Mode::Manual) {
+      // Every CL point done or given up: the session is over (the same rule as snap's end).
+      while (open < int32_t(n) && (done[size_t(open)] || givenUp[size_t(open)])) ++open;
+      if (open >= int32_t(n)) {
+        finished = true;
+        break;
+      }
+      handIndex = nearestCl(snap.toolPosition, furthest, int32_t(n));
+      // The hand presses the pen into the surface (along the inward normal where it is), so the
+      // press does not push it sideways on a slope.
+      op->setPressDirection(-flat.normal[size_t(handIndex)]);
+      if (!returning) furthest = std::max(furthest, handIndex);
+      if (returning) {
+        // Paused, the hand carries the pen back along the route; once there it resumes and traces
+        // on from the open point.
+        if (t >= op->pathEndTime() + reaction) {
+          post(ServoCommand::Kind::User, kModeResume);
+          returning = false;
+          traceFrom(returnTo);
+          freeSince = -1;
+          furthest = returnTo;
+        }
+        continue;
+      }
+    }
+
     if (suspendedUntilFree && !ms.colliding) suspendedUntilFree = false;
-    const bool blocked = s.mode == Mode::Manual ? (ms.frozen && !suspendedUntilFree) : (ms.colliding || ms.frozen);
+    // Manual: blocked while frozen, and while the pen, taken away from a hopeless point, is still
+    // red (the hand goes on and keeps turning it).
+    const bool blocked =
+        s.mode == Mode::Manual ? (ms.frozen || (suspendedUntilFree && ms.colliding)) : (ms.colliding || ms.frozen);
     if (blocked) {
       freeSince = -1;
       if (blockedSince < 0) {
@@ -286,20 +374,23 @@ SessionResult runSession(const SessionSetup& s) {
         attempts = 0;
         nextLook = t + reaction;
         answerAt = -1;
+        blockAxis = penAxis;
       }
-      if (s.mode == Mode::Manual && s.pauseWhenFrozen && !handPaused && t - blockedSince >= reaction) {
+      if (s.mode == Mode::Manual && s.pauseWhenFrozen && !handPaused && ms.frozen && t - blockedSince >= reaction) {
         op->setPath({op->intended()}, 1.0, t); // stop pushing on
         handPaused = true;
       }
       if (answerAt < 0 && t >= nextLook) {
         Vec3 g;
-        if (ask(ms, snap.toolPosition, penAxis, g)) {
+        const int32_t at = s.mode == Mode::Snap ? ms.index : s.mode == Mode::Manual ? handIndex : -1;
+        if (ask(ms, snap.toolPosition, penAxis, at, g)) {
           answer = perturb(g, s.oracleErrorDeg * std::pow(0.5, attempts), rng);
           ++attempts;
           answerAt = t + hp.oracleDelay_s;
         } else {
-          // No free axis in sight: look around the current axis.
-          answer = perturb(penAxis, std::uniform_real_distribution<double>(0, hp.exploreConeDeg)(rng), rng);
+          // No free axis in sight: try one within the exploration cone around the axis the pen had
+          // when it was blocked (a search, not a random walk away from it).
+          answer = perturb(blockAxis, std::uniform_real_distribution<double>(0, hp.exploreConeDeg)(rng), rng);
           answerAt = t + reaction;
         }
       }
@@ -309,23 +400,21 @@ SessionResult runSession(const SessionSetup& s) {
         answerAt = -1;
       }
       if (t - blockedSince > s.giveUp_s) {
-        // Snap/verify: skip the point. Manual: take the pen away and go on along the route.
-        ServoCommand c;
         if (s.mode == Mode::Manual) {
-          c.kind = ServoCommand::Kind::Release;
-          if (handPaused) {
-            const size_t from = size_t(std::clamp(ms.index + 1, 0, int32_t(n) - 1));
-            std::vector<Vec3> rest{op->intended()};
-            rest.insert(rest.end(), flat.cl.begin() + long(from), flat.cl.end());
-            op->setPath(std::move(rest), s.traceSpeed_mm_s, t);
-            handPaused = false;
+          if (ms.frozen) {
+            // Give up the CL point the freeze holds: take the pen away and go on along the route.
+            const int32_t k = nearestCl(snap.toolPosition, handIndex, 16);
+            giveUp(k);
+            post(ServoCommand::Kind::Release, 0);
+            suspendedUntilFree = true;
+            if (handPaused) {
+              traceFrom(k + 1);
+              handPaused = false;
+            }
           }
-          suspendedUntilFree = true;
         } else {
-          c.kind = ServoCommand::Kind::User;
-          c.code = kModeSkip;
+          post(ServoCommand::Kind::User, kModeSkip);
         }
-        servo.post(c);
         blockedSince = -1;
       }
     } else {
@@ -334,25 +423,36 @@ SessionResult runSession(const SessionSetup& s) {
       if (freeSince < 0) freeSince = t;
       if (s.mode == Mode::Manual && handPaused && t - freeSince >= reaction) {
         // Go on along the route from the point after the last one recorded.
-        const size_t from = size_t(std::clamp(ms.index + 1, 0, int32_t(n) - 1));
-        std::vector<Vec3> rest{op->intended()};
-        rest.insert(rest.end(), flat.cl.begin() + long(from), flat.cl.end());
-        op->setPath(std::move(rest), s.traceSpeed_mm_s, t);
+        traceFrom(ms.index + 1);
         handPaused = false;
       }
       // The hand keeps the axis it has (it does not go back to upright).
       if (!verify) op->setPreferredAxis(penAxis);
-    }
-    if (s.mode == Mode::Manual && !handPaused && t > op->pathEndTime() + reaction + 0.5) {
-      finished = true;
-      break;
+      if (s.mode == Mode::Manual && !handPaused && t - freeSince >= reaction) {
+        // The operator sees CL points left behind without a record (the recorded trace shows the
+        // gap), or has come to the end of the route with some still open: back to the first open
+        // one (seed 000 §5.2: "has to move the pen back to a previous position"). A point gone
+        // back to three times without success is given up.
+        const bool atEnd = t > op->pathEndTime() + reaction;
+        if (open + 2 < handIndex || atEnd) {
+          if (returnsTo[size_t(open)] >= 3) {
+            giveUp(open);
+          } else {
+            ++returnsTo[size_t(open)];
+            ++st.returns;
+            returning = true;
+            returnTo = open;
+            post(ServoCommand::Kind::User, kModePause);
+            std::vector<Vec3> back{op->intended()};
+            for (int32_t k = std::min(handIndex, int32_t(n) - 1); k >= open; --k) back.push_back(flat.cl[size_t(k)]);
+            op->setPath(std::move(back), s.leadSpeed_mm_s, t);
+          }
+        }
+      }
     }
   }
   servo.stop();
-  while (servo.popPosture(p)) {
-    result.postures.push_back(p);
-    if (s.onPosture) s.onPosture(p);
-  }
+  while (servo.popPosture(p)) absorb(p);
   st.ticks = tick;
   st.finished = finished;
   st.duration_s = t;
@@ -369,16 +469,13 @@ SessionResult runSession(const SessionSetup& s) {
   st.turnInPlaceMaxDeg = ms.turnInPlaceMaxDeg;
   const std::vector<Posture> latest = latestPerIndex(result.postures);
   if (s.mode == Mode::Manual) {
-    const double tol = s.doneTol_mm > 0 ? s.doneTol_mm : medianStep(flat);
-    std::vector<uint8_t> done(n, 0);
-    int32_t maxIndex = -1;
-    for (const Posture& q : result.postures) {
-      maxIndex = std::max(maxIndex, q.clIndex);
-      const int32_t c = q.clIndex;
-      for (int32_t k = std::max(0, c - 8); k < std::min(int32_t(n), c + 9); ++k)
-        if ((flat.cl[size_t(k)] - q.position).norm() <= tol) done[size_t(k)] = 1;
-    }
-    for (int32_t k = 0; k <= maxIndex; ++k) (done[size_t(k)] ? st.clDone : st.clSkipped)++;
+    st.clDone = doneCount;
+    int32_t reach = finished ? int32_t(n) - 1 : furthest;
+    for (const Posture& q : result.postures) reach = std::max(reach, q.clIndex);
+    for (int32_t k = 0; k <= reach && k < int32_t(n); ++k) st.clSkipped += done[size_t(k)] ? 0 : 1;
+  } else if (s.mode == Mode::Snap) {
+    st.clDone = doneCount;
+    st.clSkipped = ms.skipped;
   } else {
     st.clDone = latest.size();
     st.clSkipped = ms.skipped;

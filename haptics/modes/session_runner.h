@@ -82,6 +82,7 @@ struct SessionStats {
   double clRms_mm = 0, clMax_mm = 0; // |distance to the part - r| of the recorded points
   size_t resultColliding = 0; // latest record per CL index colliding by the exact query
   size_t oracleCalls = 0;
+  size_t returns = 0;        // manual: times the hand went back to an open CL point
   size_t ticks = 0;
   double wall_ms = 0;
   bool finished = false;     // the mode reached the end of its path

@@ -99,7 +99,9 @@ TEST(Modes, SnapRecordsOneFreeAxisAtEveryClPointThatHasOne) {
 TEST(Modes, ManualPointsLieOnTheClSurface) {
   const auto& s = test::impellerScene();
   const ClPath path = channelStretch();
-  const SessionResult r = runSession(setupFor(Mode::Manual, path, 5));
+  SessionSetup st = setupFor(Mode::Manual, path, 5);
+  st.seconds = 40; // the blade wall and the channel behind it are met well within this
+  const SessionResult r = runSession(st);
   ASSERT_GE(r.postures.size(), 10u);
   const double rad = s.tool.radius();
   double worst = 0;
