@@ -7,6 +7,7 @@
 #include "haptics/sim_pen_device.h"
 #include "model/collision/collision_query.h"
 #include "model/core/error.h"
+#include <algorithm>
 #include <cstdio>
 #include <gtest/gtest.h>
 #include <map>
@@ -165,3 +166,71 @@ TEST(Modes, VerifyCatchesEveryCollidingPostureAndEndsFreeSlow) {
   EXPECT_EQ(r.stats.resultColliding, 0u);
 }
 
+
+namespace {
+
+// Independent counts over a session's records: pen jumps (consecutive records of the path farther
+// apart than 1 mm beyond the path's own step between adjacent CL points) and CL points done (a
+// record free by the exact query whose nearest CL point it is, within the CL step).
+struct Counted {
+  size_t jumps = 0, done = 0;
+};
+
+Counted countSession(const ClPath& path, const std::vector<Posture>& rec) {
+  const auto& s = test::impellerScene();
+  const auto& cl = path.passes[0];
+  Counted c;
+  std::vector<double> steps;
+  for (size_t i = 1; i < cl.size(); ++i) steps.push_back((cl[i].cl - cl[i - 1].cl).norm());
+  std::sort(steps.begin(), steps.end());
+  const double tol = steps[steps.size() / 2];
+  for (size_t k = 1; k < rec.size(); ++k) {
+    const Posture &a = rec[k - 1], &b = rec[k];
+    double excess = (b.position - a.position).norm();
+    if (std::abs(b.clIndex - a.clIndex) == 1) excess -= (cl[size_t(b.clIndex)].cl - cl[size_t(a.clIndex)].cl).norm();
+    if (excess > 1.0) ++c.jumps;
+  }
+  std::vector<bool> done(cl.size(), false);
+  for (const Posture& q : rec) {
+    size_t best = 0;
+    double bd = kInf;
+    for (size_t k = 0; k < cl.size(); ++k) {
+      const double d = (cl[k].cl - q.position).norm();
+      if (d < bd) { bd = d; best = k; }
+    }
+    if (bd <= tol && !done[best] && !exactCollides(*s.scene.part, s.tool, q.position, q.axis)) done[best] = true;
+  }
+  for (bool d : done) c.done += d;
+  return c;
+}
+
+} // namespace
+
+// The seed's claim (seed 000 §5.2) as numbers: on the same path, with the same simulated operator
+// (seed), the same oracle, give-up time, time budget and end rule (every CL point done or given
+// up), snap needs fewer pen jumps over 1 mm between records and less time per CL point than
+// manual. The counts are redone here from the records.
+TEST(Modes, SnapNeedsFewerPenJumpsAndLessTimePerClPointThanManualSlow) {
+  const ClPath path = channelStretch(40);
+  for (uint64_t seed : {1u, 2u, 3u}) {
+    SessionSetup st = setupFor(Mode::Snap, path, seed);
+    st.seconds = 600;
+    const SessionResult snap = runSession(st);
+    st.mode = Mode::Manual;
+    const SessionResult manual = runSession(st);
+    ASSERT_TRUE(snap.stats.finished) << "seed " << seed;
+    ASSERT_TRUE(manual.stats.finished) << "seed " << seed;
+    const Counted cs = countSession(path, snap.postures), cm = countSession(path, manual.postures);
+    EXPECT_EQ(cs.jumps, snap.stats.jumpsOver1mm) << "seed " << seed;
+    EXPECT_EQ(cm.jumps, manual.stats.jumpsOver1mm) << "seed " << seed;
+    EXPECT_EQ(cs.done, snap.stats.clDone) << "seed " << seed;
+    EXPECT_EQ(cm.done, manual.stats.clDone) << "seed " << seed;
+    ASSERT_GT(cs.done, 0u);
+    ASSERT_GT(cm.done, 0u);
+    const double tSnap = snap.stats.duration_s / double(cs.done), tManual = manual.stats.duration_s / double(cm.done);
+    EXPECT_LT(cs.jumps, cm.jumps) << "seed " << seed;
+    EXPECT_LT(tSnap, tManual) << "seed " << seed;
+    std::printf("seed %llu: snap %zu jumps, %.3f s/CL (%zu done); manual %zu jumps, %.3f s/CL (%zu done)\n",
+                (unsigned long long)seed, cs.jumps, tSnap, cs.done, cm.jumps, tManual, cm.done);
+  }
+}
