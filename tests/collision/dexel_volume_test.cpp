@@ -471,3 +471,23 @@ TEST(DexelRemoval, BadSweepInputThrows) {
   EXPECT_THROW(stock.removeSweep(tool, Vec3::Zero(), Vec3::UnitZ(), Vec3::Zero(), Vec3::UnitZ(), 0.0), InputError);
   EXPECT_NEAR(stock.volume(), 500.0, 1e-9); // nothing removed by the rejected calls
 }
+
+// ==================================================================== command line
+
+#include "cli/cli_test.h"
+
+TEST(DexelBenchCli, RunsOnAClosedPartAndRejectsBadInput) {
+  const auto ok = hc::test::runHapticam("bench dexel gen:clamp --spacing 0.5 --postures 20 --segments 3 --json");
+  ASSERT_EQ(ok.code, 0) << ok.err;
+  EXPECT_NE(ok.out.find("\"spacing_mm\": 0.5"), std::string::npos) << ok.out;
+  EXPECT_NE(ok.out.find("\"interference\""), std::string::npos);
+  EXPECT_NE(ok.out.find("\"sweep_fixed_axis\""), std::string::npos);
+  const auto open = hc::test::runHapticam("bench dexel gen:mould:2000 --spacing 0.5 --postures 5 --segments 1");
+  EXPECT_EQ(open.code, 2);
+  EXPECT_NE(open.err.find("not closed"), std::string::npos) << open.err;
+  const auto bad = hc::test::runHapticam("bench dexel --spacing -1");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("--spacing"), std::string::npos) << bad.err;
+  const auto tool = hc::test::runHapticam("bench dexel --spacing 0.5 --tool flat:d=6");
+  EXPECT_EQ(tool.code, 2);
+}
