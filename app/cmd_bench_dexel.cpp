@@ -4,7 +4,9 @@
 // unless --spacing is given) the tri-dexel build time and memory, the volume against the mesh's
 // own (divergence theorem) volume, the interference query (tool body and cutting portion per
 // dexel) at random postures near the top surface, and the stock removal of a ball-end sweep per
-// path segment (fixed axis, and with the axis turning 2 degrees per segment).
+// path segment (fixed axis, and with the axis turning 2 degrees per segment, tolerance 0.01 mm).
+// The interference is timed at full resolution (split by whether the body meets material) and
+// at stride 2 (every other ray in both directions).
 #include "app/command.h"
 #include "app/part_source.h"
 #include "model/collision/dexel_volume.h"
@@ -188,6 +190,12 @@ int runBenchDexel(Args& a) {
       visited += r.raysVisited;
     }
 
+    // The same postures at stride 2 (every other ray in u and v: a servo level of detail).
+    Stat q2{"interference_stride2", {}, {}};
+    size_t found2 = 0;
+    for (const Posture& p : postures)
+      found2 += timed(q2, [&] { return vol.interference(tool, p.ref, p.axis, hits.data(), hits.size(), 2); }).found;
+
     // Stock removal: a box of stock over the part's bounds; a zig-zag of 1 mm ball-end moves
     // 2 mm below the stock top (fixed vertical axis), then the same with the axis turning.
     hc::DexelVolume stock = hc::DexelVolume::box(bounds, opt);
@@ -227,6 +235,8 @@ int runBenchDexel(Args& a) {
     run["interference"] = q.row();
     run["interference_no_body_hit"] = qFree.row();
     run["interference_body_hit"] = qBody.row();
+    run["interference_stride2"] = q2.row();
+    run["interference_stride2_mean_hits"] = double(found2) / double(postures.size());
     run["interference_mean_hits"] = double(found) / double(postures.size());
     run["interference_mean_rays_visited"] = double(visited) / double(postures.size());
     run["postures_with_body_hits"] = bodyHits;
@@ -245,7 +255,7 @@ int runBenchDexel(Args& a) {
                   vol.volume(), 100 * (vol.volume() - meshVol) / meshVol);
       std::printf("  %-26s %8s %10s %10s %10s %10s %10s\n", "us per call", "n", "median", "p99", "max", "wall_med",
                   "wall_p99");
-      for (const Stat* s : {&q, &qFree, &qBody, &sFixed, &sTurn}) {
+      for (const Stat* s : {&q, &qFree, &qBody, &q2, &sFixed, &sTurn}) {
         const nlohmann::json r = s->row();
         std::printf("  %-26s %8zu %10.2f %10.2f %10.2f %10.2f %10.2f\n", s->name.c_str(), s->us.size(),
                     r["median_us"].get<double>(), r["p99_us"].get<double>(), r["max_us"].get<double>(),

@@ -509,7 +509,7 @@ size_t DexelVolume::memoryBytes() const {
 // tileFn(uvBox, t0, t1) (the tile's ray centres and material range along d) returns a mask of
 // the shape's pieces that may meet it (0: skip the tile); rayFn(i, j, ray, mask) gets the rest.
 template <class TileFn, class RayFn>
-void DexelVolume::forRaysIn(int d, const Box3& box, TileFn&& tileFn, RayFn&& rayFn) const {
+void DexelVolume::forRaysIn(int d, const Box3& box, TileFn&& tileFn, RayFn&& rayFn, int stride) const {
   const Family& f = m_fam[d];
   if (f.nu == 0 || box.empty()) return;
   const int ku = (d + 1) % 3, kv = (d + 2) % 3;
@@ -528,8 +528,9 @@ void DexelVolume::forRaysIn(int d, const Box3& box, TileFn&& tileFn, RayFn&& ray
       const double vLo = f.v0 + (ja + 0.5) * m_h, vHi = f.v0 + (jb + 0.5) * m_h;
       const uint32_t mask = tileFn(uLo, uHi, vLo, vHi, double(tile.t0), double(tile.t1));
       if (!mask) continue;
-      for (int j = ja; j <= jb; ++j)
-        for (int i = ia; i <= ib; ++i) {
+      const int js = (ja + stride - 1) / stride * stride, is = (ia + stride - 1) / stride * stride;
+      for (int j = js; j <= jb; j += stride)
+        for (int i = is; i <= ib; i += stride) {
           const Ray& r = f.rays[size_t(j) * size_t(f.nu) + size_t(i)];
           if (r.count == 0) continue;
           rayFn(i, j, r, mask);
@@ -538,8 +539,9 @@ void DexelVolume::forRaysIn(int d, const Box3& box, TileFn&& tileFn, RayFn&& ray
 }
 
 DexelQueryResult DexelVolume::interference(const Tool& tool, const Vec3& ref, const Vec3& axis, DexelHit* out,
-                                           size_t capacity) const noexcept {
+                                           size_t capacity, int stride) const noexcept {
   DexelQueryResult res;
+  if (stride < 1) stride = 1;
   const double an = axis.norm();
   if (!ref.allFinite() || !axis.allFinite() || !(an > 0)) return res;
   const Vec3 a = axis / an;
@@ -646,7 +648,7 @@ DexelQueryResult DexelVolume::interference(const Tool& tool, const Vec3& ref, co
           if (hi > lo) emit(centre, o + 0.5 * (lo + hi) * e, hi - lo, false, d);
         }
       }
-    });
+    }, stride);
   }
   return res;
 }
@@ -822,12 +824,13 @@ double DexelVolume::removeSweep(const Tool& tool, const Vec3& ref0, const Vec3& 
   const double lever = tool.kind == CutterKind::Ball
                            ? std::hypot(L - r, r) // the ball turns into itself
                            : std::max(std::hypot(hRef, rmax), std::hypot(L - hRef, rmax));
-  const int rotSteps = theta > 0 ? std::max(1, int(std::ceil(theta * lever / tol))) : 1;
+  // Ball-end: each step keeps its mid axis, at most half a step's turn from the true axis.
+  const int rotSteps = theta > 0 ? std::max(1, int(std::ceil(theta * lever / (2 * tol)))) : 1;
   double removed = 0;
   if (tool.kind == CutterKind::Ball) {
     for (int k = 0; k < rotSteps; ++k) {
       const double t0 = double(k) / rotSteps, t1 = double(k + 1) / rotSteps;
-      const Vec3 a = slerpUnit(a0, a1, t0);
+      const Vec3 a = slerpUnit(a0, a1, 0.5 * (t0 + t1));
       const Vec3 c0 = ref0 + t0 * (ref1 - ref0), c1 = ref0 + t1 * (ref1 - ref0);
       const BallSweep sweep(c0, c1, a, r, std::max(0.0, L - r));
       Box3 box = capsuleBox(c0, c1, r);
@@ -838,9 +841,10 @@ double DexelVolume::removeSweep(const Tool& tool, const Vec3& ref0, const Vec3& 
     }
     return removed;
   }
-  // Other cutters: static placements at most 2 tol apart (translation) and within tol (turn).
+  // Other cutters: static placements; every true placement is within half a step of one, so
+  // within move / (2 steps) + theta lever / (2 steps) <= tol.
   const double move = (ref1 - ref0).norm();
-  const int steps = std::max(rotSteps, std::max(1, int(std::ceil(move / tol))));
+  const int steps = std::max(1, int(std::ceil((move + theta * lever) / (2 * tol))));
   if (steps > 10000000) throw InputError("sweep", "the move needs more than 10 million samples at this tolerance");
   for (int k = 0; k <= steps; ++k) {
     const double t = double(k) / steps;

@@ -40,10 +40,11 @@
 //     the axis or along it; for other directions the only excess is above the lower flute-top
 //     plane, within |move . axis| of it. The ball itself is always exact (a capsule between the
 //     two ball centres).
-//   axis change (any cutter): the motion is split into steps with the axis fixed per step (the
-//     start axis of each step) and the reference point moving linearly; steps are chosen so
-//     that no point of the cutting portion is more than `tolerance` away from where the true
-//     motion (reference point linear, axis by slerp) puts it.
+//   axis change, ball-end: the motion is split into steps with the axis fixed per step (the
+//     step's mid axis) and the ball centre moving linearly; steps are chosen so that no point of
+//     the cutting portion is more than `tolerance` away from where the true motion (reference
+//     point linear, axis by slerp) puts it (turn per step <= 2 tolerance / lever, the lever being
+//     the distance from the ball centre to the flute-top rim; the ball itself stays exact).
 //   flat, bull, taper: static placements sampled along the move (reference point linear, axis
 //     by slerp), close enough that every placement of the true motion is within `tolerance` of
 //     a sampled one (translation and turn together), so any point of the true sweep is within
@@ -131,9 +132,11 @@ public:
 
   // The tool's interference at a posture (reference point, unit axis; see the file comment).
   // Writes at most `capacity` hits to out (out may be null when capacity is 0). noexcept and
-  // allocation-free, safe from several threads.
+  // allocation-free, safe from several threads. stride > 1 visits only the rays whose indices
+  // (i, j) are both multiples of stride (a coarser level of detail for the servo loop: each hit
+  // then stands for stride^2 rays' cross-section, so scale eq. 9's coefficients by stride^2).
   DexelQueryResult interference(const Tool& tool, const Vec3& ref, const Vec3& axis, DexelHit* out,
-                                size_t capacity) const noexcept;
+                                size_t capacity, int stride = 1) const noexcept;
 
   // Removes the material swept by the cutting portion moving from posture (ref0, axis0) to
   // (ref1, axis1) (see the file comment for exactness and `toleranceMm`). Returns the volume
@@ -169,7 +172,7 @@ private:
   void compact(Family& f);
   int familyCount() const;
   template <class TileFn, class RayFn>
-  void forRaysIn(int d, const Box3& box, TileFn&& tileFn, RayFn&& rayFn) const;
+  void forRaysIn(int d, const Box3& box, TileFn&& tileFn, RayFn&& rayFn, int stride = 1) const;
   double subtractRay(int d, size_t rayIndex, double t0, double t1);
   // Removes from every ray the interval interval(o, e) of a convex shape inside `box`; returns
   // the mean removed volume over the families.

@@ -344,6 +344,32 @@ TEST(DexelInterference, BufferTruncatesWithoutAllocating) {
   EXPECT_EQ(box.interference(tool, ref, Vec3::Zero(), all.data(), all.size()).found, 0u);
 }
 
+// A coarser level of detail: stride 2 reports exactly the stride-1 hits of the even rays.
+TEST(DexelInterference, StrideVisitsEveryOtherRay) {
+  const DexelVolume box = DexelVolume::fromMesh(makeBox(Vec3(-20, -20, -20), Vec3(20, 20, 0)), opts(0.25));
+  const Tool tool = parseToolSpec("ball:d=6,flute=12,shank=20,holder=20x30,clearance=0.2");
+  const Vec3 ref(0.2, 0.1, -2), axis = Vec3(0.3, 0.1, 1).normalized();
+  std::vector<DexelHit> all(100000), coarse(100000);
+  const DexelQueryResult r1 = box.interference(tool, ref, axis, all.data(), all.size());
+  const DexelQueryResult r2 = box.interference(tool, ref, axis, coarse.data(), coarse.size(), 2);
+  auto even = [](const DexelHit& h) {
+    const int d = h.family;
+    const long i = std::lround((h.mid[(d + 1) % 3] + 20.25) / 0.25 - 0.5);
+    const long j = std::lround((h.mid[(d + 2) % 3] + 20.25) / 0.25 - 0.5);
+    return i % 2 == 0 && j % 2 == 0;
+  };
+  std::vector<double> a, b;
+  for (size_t k = 0; k < r1.count; ++k)
+    if (even(all[k])) a.push_back(all[k].depth);
+  for (size_t k = 0; k < r2.count; ++k) {
+    EXPECT_TRUE(even(coarse[k]));
+    b.push_back(coarse[k].depth);
+  }
+  ASSERT_GT(a.size(), 100u);
+  EXPECT_EQ(a, b);
+  EXPECT_LT(r2.raysVisited * 3, r1.raysVisited);
+}
+
 TEST(DexelInterference, CutterPortionsOfEveryKindMatchTheirProfile) {
   // A z-dexel slab [-10, 0]; a vertical tool with its tip at depth 1: along z ray at radius rho
   // from the axis the cutter occupies s >= s(rho) with cutterRadiusAt(s) = rho, so the cutter
@@ -439,10 +465,11 @@ TEST(DexelRemoval, ObliqueAndTiltedSweepsStayWithinTheTolerance) {
   DexelVolume swept = DexelVolume::box(b, opts(0.25));
   const double tol = 0.02;
   swept.removeSweep(tool, p0, a0, p1, a1, tol);
-  // The volumes differ by at most the tolerance times the swept area (the sweep's boundary
-  // surface, under 2 * (2 pi r * path + ...) here < 600 mm^2) plus the dense sampling's scallops.
+  // Both run on the same rays, so the dexel error cancels; what is left is at most the
+  // tolerance times the boundary of the removed region inside the stock (under 300 mm^2 here:
+  // the slot's walls and floor, about 440 mm^3 removed) plus the dense sampling's scallops.
   const double full = 30 * 30 * 15;
-  EXPECT_NEAR(full - swept.volume(), full - dense.volume(), 600 * (tol + 0.005));
+  EXPECT_NEAR(full - swept.volume(), full - dense.volume(), 300 * tol);
   EXPECT_GT(full - swept.volume(), 100.0);
   // Idempotent for a turning sweep too.
   EXPECT_EQ(swept.removeSweep(tool, p0, a0, p1, a1, tol), 0.0);
