@@ -2,12 +2,14 @@
 // degenerate rays (through edges and vertices), tool interference against analytic chord lengths,
 // and sweep removal against the analytic volume of a ball-end slot.
 #include "model/collision/dexel_volume.h"
+#include "io/import/mesh_import.h"
 #include "model/core/error.h"
 #include "model/geom/shapes.h"
 #include <gtest/gtest.h>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
 #include <map>
 #include <new>
 #include <thread>
@@ -213,6 +215,32 @@ TEST(DexelVolume, BadInputNamesTheSource) {
   EXPECT_THROW(DexelVolume::fromMesh(makeBox(Vec3::Zero(), Vec3(1, 1, 1)), opts(0.0)), InputError);
   EXPECT_THROW(DexelVolume::fromMesh(makeBox(Vec3::Zero(), Vec3(1, 1, 1)), opts(std::nan(""))), InputError);
   EXPECT_THROW(DexelVolume::fromMesh(makeBox(Vec3::Zero(), Vec3(1e4, 1e4, 1)), opts(1e-3)), InputError);
+}
+
+// The watertight parts of ../shared/data/parts (README: every edge used by two triangles): the
+// dexel volume of each family against the divergence-theorem volume of the mesh, at a spacing of
+// 1/150 of the largest bounding-box side. Real exports put vertices and edges on ray lines.
+TEST(DexelVolume, WatertightSharedPartsMatchTheirMeshVolume) {
+  const std::string dir = std::string(HC_SHARED_DIR) + "/data/parts/";
+  int tested = 0;
+  for (const char* name : {"openfoam_rushton_stirrer.obj", "ocl_ktoolcav.stl", "ocl_ktoolcor.stl",
+                           "vase_goblet_face_illusion.stl", "spot_quadrangulated.obj", "vtk_cad_42400-IDGH.stl",
+                           "openfoam_flange.stl", "assimp_pink_egg_3dface.dxf"}) {
+    const std::string path = dir + name;
+    if (!std::ifstream(path)) continue;
+    const TriMesh mesh = importMesh(path).mesh;
+    const double poly = std::abs(polyhedralVolume(mesh));
+    const Vec3 size = boundingBox(mesh).size();
+    // The stirrer's disc and blades are thin plates only a few rays thick at this spacing: each
+    // family's error there is a fraction of a ray per plate, so it gets 4%.
+    const bool thin = std::string(name) == "openfoam_rushton_stirrer.obj";
+    const double h = size.maxCoeff() / 150;
+    const DexelVolume v = DexelVolume::fromMesh(mesh, opts(h), name);
+    for (int d = 0; d < 3; ++d)
+      EXPECT_NEAR(v.volume(d), poly, (thin ? 0.04 : 0.01) * poly) << name << " family " << d;
+    ++tested;
+  }
+  EXPECT_GE(tested, 6) << "shared parts missing from " << dir;
 }
 
 // ==================================================================== interference
