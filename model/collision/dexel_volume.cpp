@@ -442,6 +442,8 @@ void DexelVolume::refreshTiles(int d) {
 }
 
 const DexelSegment* DexelVolume::segments(int d, int i, int j, size_t& count) const {
+  count = 0;
+  if (d < 0 || d > 2) return nullptr;
   const Family& f = m_fam[d];
   if (i < 0 || j < 0 || i >= f.nu || j >= f.nv) {
     count = 0;
@@ -462,6 +464,7 @@ Vec3 DexelVolume::rayPoint(int d, int i, int j, double t) const {
 }
 
 double DexelVolume::volume(int d) const {
+  if (d < 0 || d > 2) return 0;
   const Family& f = m_fam[d];
   double len = 0;
   for (const Ray& r : f.rays)
@@ -696,8 +699,9 @@ double DexelVolume::subtractRay(int d, size_t rayIndex, double a, double b) {
 }
 
 double DexelVolume::subtract(int d, int i, int j, double t0, double t1) {
+  if (d < 0 || d > 2) return 0;
   const Family& f = m_fam[d];
-  if (d < 0 || d > 2 || i < 0 || j < 0 || i >= f.nu || j >= f.nv) return 0;
+  if (i < 0 || j < 0 || i >= f.nu || j >= f.nv) return 0;
   return subtractRay(d, size_t(j) * size_t(f.nu) + size_t(i), t0, t1);
 }
 

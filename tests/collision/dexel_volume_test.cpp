@@ -525,6 +525,18 @@ TEST(DexelRemoval, BadSweepInputThrows) {
   EXPECT_THROW(stock.removeSweep(tool, Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::UnitZ()), InputError);
   EXPECT_THROW(stock.removeSweep(tool, Vec3::Zero(), Vec3::UnitZ(), Vec3::Zero(), Vec3::UnitZ(), 0.0), InputError);
   EXPECT_NEAR(stock.volume(), 500.0, 1e-9); // nothing removed by the rejected calls
+  size_t n = 7;
+  EXPECT_EQ(stock.segments(3, 0, 0, n), nullptr);
+  EXPECT_EQ(n, 0u);
+  EXPECT_EQ(stock.subtract(-1, 0, 0, -5, 0), 0.0);
+  EXPECT_EQ(stock.subtract(2, 99, 0, -5, 0), 0.0);
+  EXPECT_EQ(stock.volume(7), 0.0);
+  // One z ray loses [-4.5, -3.5] from its middle (split in two): 1 mm times h^2 = 0.25 mm^2.
+  EXPECT_NEAR(stock.subtract(2, 0, 0, -4.5, -3.5), 1.0, 1e-6);
+  stock.segments(2, 0, 0, n);
+  EXPECT_EQ(n, 2u);
+  EXPECT_NEAR(stock.volume(2), 500.0 - 0.25, 1e-6);
+  EXPECT_EQ(stock.subtract(2, 0, 0, -4.5, -3.5), 0.0);
 }
 
 // ==================================================================== command line
