@@ -11,12 +11,19 @@
 //   {"mode": "snap"}          session mode                      {"device": "simulated"|"mouse"}
 //   {"tool": SPEC}            set the tool (parseToolSpec)      {"fit": true}
 //   {"pose": {"position": [x,y,z], "axis": [i,j,k], "colliding": bool}}   drive the tool pose
-//   {"select": {"posture": I} | {"cl": I}}                      {"plane": {"axis": 2, "value": Z}}
+//   {"select": {"posture": I} | {"cl": I} | {"part"|"tool"|"session"|"strategy": I (-1 = last)}}
+//                                                               {"plane": {"axis": 2, "value": Z}}
 //   {"pick": [x, y]}          click viewport pixel (x, y)       {"enlarged": bool}
 //   {"screenshot": PATH}      save a PNG of the window          {"quit": CODE}
 //   {"expect": {"machinedMin": N, "posturesMin": N, "undoCount": N, "redoCount": N,
-//               "undoLabel": PREFIX, "triangles": N, "sessionsMin": N, "strategies": N, ...}}
-//   {"log": TEXT}
+//               "undoLabel": PREFIX, "triangles": N, "sessionsMin": N, "strategies": N,
+//               "sessionRunning": bool, "dumpEquals": NAME, "noErrors": true, ...}}
+//   {"log": TEXT}             a line in the log               {"print": TEXT} state + log, stdout
+//   {"dump": NAME}            keep the project's dump (Project::dump) under NAME; then
+//                             {"expect": {"dumpEquals": NAME}} checks the project equals it again
+//   {"editPosture": {"position": [x,y,z], "axis": [i,j,k]}}     type into the posture editor
+//   {"strategy": {"kind": "zigzag", "stepover": MM, "step": MM, "angle": DEG, ...}}  the
+//                             strategy editor's fields (then press "Generate" / "Regenerate")
 // Paths are relative to the script's folder. Errors name the script and the step.
 #include <nlohmann/json.hpp>
 #include <string>

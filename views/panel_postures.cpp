@@ -1,5 +1,6 @@
-// Posture table: select (and jump the tool there), delete, edit the selected posture, jump to.
-// Every change is one undo step.
+// Posture table: select (and jump the tool there), delete, edit the selected posture, jump to;
+// split the session at the selected posture or trim it before / after it. Every change is one
+// undo step.
 #include "views/workbench.h"
 #include "imgui.h"
 
@@ -19,8 +20,21 @@ void drawPosturePanel(Workbench& wb) {
   if (wb.button("Jump to") && have) wb.selectPosture(sel, true);
   ImGui::SameLine();
   if (wb.button("Delete all") && !s.postures.empty()) wb.setPostures({}, "delete all postures");
-  static float s_edit[6] = {0};
-  static int s_editOf = -2;
+  // The session's own commands at the selected posture (projects: split / trim session).
+  const ProjectId session = wb.current.session;
+  const int64_t n = int64_t(s.postures.size());
+  if (wb.button("Split here") && have && session) {
+    if (sel <= 0) wb.log(LogLevel::Warning, "split session: select a posture after the first");
+    else wb.projectCommand("split session", [session, sel](Project& p) { p.splitSession(session, sel); });
+  }
+  ImGui::SameLine();
+  if (wb.button("Trim before") && have && session)
+    wb.projectCommand("trim session", [session, sel, n](Project& p) { p.trimSession(session, sel, n); });
+  ImGui::SameLine();
+  if (wb.button("Trim after") && have && session)
+    wb.projectCommand("trim session", [session, sel](Project& p) { p.trimSession(session, 0, int64_t(sel) + 1); });
+  float* s_edit = wb.postureEdit.values;
+  int& s_editOf = wb.postureEdit.of;
   if (have && s_editOf != sel) {
     const auto& p = s.postures[size_t(sel)];
     for (int i = 0; i < 3; ++i) {

@@ -1,6 +1,6 @@
 // Project panel: the project's parts, fixtures, tools, machines, strategies, sessions and tool
-// paths. Clicking a row makes it current (view state); the delete buttons and "Add clamp" are
-// project commands, one undo step each.
+// paths. Clicking a row makes it current (view state); the delete buttons, "Add clamp", "Merge
+// with previous" and "Make tool path" are project commands, one undo step each.
 #include "model/geom/shapes.h"
 #include "views/workbench.h"
 #include "imgui.h"
@@ -27,24 +27,15 @@ void drawProjectPanel(Workbench& wb) {
   DocIds sel = wb.current;
   bool changed = false;
   std::function<void()> pending; // a command, run after the tree is closed
-  std::vector<PartRecord> parts, fixtures;
-  std::vector<ToolRecord> tools;
-  std::vector<MachineRecord> machines;
-  std::vector<StrategyRecord> strategies;
-  std::vector<SessionRecord> sessions;
-  std::vector<ToolPathRecord> toolPaths;
-  try {
-    parts = p.parts(false);
-    fixtures = p.parts(true);
-    tools = p.tools();
-    machines = p.machines();
-    strategies = p.strategies();
-    sessions = p.sessions();
-    toolPaths = p.toolPaths();
-  } catch (const std::exception& e) {
-    ImGui::TextColored(ImVec4(1, 0.4f, 0.4f, 1), "%s", e.what());
-    return;
-  }
+  // The lists as read after the last change (Workbench::syncFromProject), not queried per frame.
+  const auto& L = wb.lists;
+  const auto& parts = L.parts;
+  const auto& fixtures = L.fixtures;
+  const auto& tools = L.tools;
+  const auto& machines = L.machines;
+  const auto& strategies = L.strategies;
+  const auto& sessions = L.sessions;
+  const auto& toolPaths = L.toolPaths;
   ImGui::SetNextItemOpen(true, ImGuiCond_Once);
   if (ImGui::TreeNode("Parts")) {
     if (parts.empty()) ImGui::TextDisabled("(none: File > Import part or File > Sample)");
@@ -129,6 +120,24 @@ void drawProjectPanel(Workbench& wb) {
       pending = [&wb, id] { wb.projectCommand("delete session", [id](Project& pr) { pr.deleteSession(id); }); };
     }
     ImGui::SameLine();
+    if (wb.button("Merge with previous") && sel.session) {
+      // The session listed before the current one (same part), then the current one.
+      ProjectId prev = 0;
+      for (const auto& r : sessions) {
+        if (r.partId != wb.current.part && r.partId != 0) continue;
+        if (r.id == sel.session) break;
+        prev = r.id;
+      }
+      if (!prev) wb.log(LogLevel::Warning, "merge sessions: no session before the current one");
+      else {
+        const ProjectId id = sel.session;
+        pending = [&wb, prev, id] {
+          wb.projectCommand("merge sessions", [&](Project& pr) {
+            wb.current.session = pr.mergeSessions(prev, id, "merged " + std::to_string(prev) + "+" + std::to_string(id));
+          });
+        };
+      }
+    }
     if (wb.button("Make tool path") && sel.session && !wb.scene.postures.empty()) {
       const ProjectId id = sel.session;
       ToolPath tp;

@@ -28,18 +28,13 @@ void drawSessionPanel(Workbench& wb) {
   if (ImGui::SliderFloat("operator speed [mm/s]", &speed, 1, 200)) s.speed_mm_s = speed;
   ImGui::EndDisabled();
 
-  if (wb.button(s.state() == SessionLink::State::Paused ? "Resume" : "Start") && s.state() != SessionLink::State::Running) {
-    std::string why;
-    if (!s.start(wb.scene, wb.part.model, &why)) wb.log(LogLevel::Warning, "session: " + why);
-    else {
-      if (stopped) {
-        wb.scene.postures.clear();
-        ++wb.scene.posturesRevision;
-        wb.scene.selectedPosture = -1;
-      }
-      wb.log(LogLevel::Info, stopped ? "session started" : "session resumed");
-    }
-  }
+  // Start: the modes' controller on the live 1 kHz servo loop (views/session_link.h); the
+  // solver's part (ghost tools, verify's test collisions) runs first on a worker.
+  const bool preparing = s.preparing();
+  ImGui::BeginDisabled(preparing);
+  if (wb.button(s.state() == SessionLink::State::Paused ? "Resume" : "Start") && s.state() != SessionLink::State::Running)
+    wb.startSession();
+  ImGui::EndDisabled();
   ImGui::SameLine();
   if (wb.button("Pause")) s.pause();
   ImGui::SameLine();
@@ -47,6 +42,7 @@ void drawSessionPanel(Workbench& wb) {
     s.stop();
     wb.log(LogLevel::Info, "session stopped");
   }
+  if (s.mode == Mode::Verify && stopped) ImGui::TextDisabled("verify replays the shown session's postures");
 
   // The modes' session runner (haptics/modes, engineer h8): the same operator in simulated time,
   // faster than real time, on a worker (progress in the status bar, cancel there).
@@ -103,6 +99,13 @@ void drawSessionPanel(Workbench& wb) {
   ImGui::TextWrapped("%s", s.statusText().c_str());
   const auto& st = s.stats();
   ImGui::Text("controller   %8s", st.controller);
+  if (!stopped) {
+    const ModeStatus& ms = s.modeStatus();
+    ImGui::Text("point        %d / %d (next %d)%s", ms.index, ms.total, ms.next, ms.paused ? "  paused" : "");
+    ImGui::Text("recorded %llu, skipped %llu, collisions met %llu, frozen %.2f s", static_cast<unsigned long long>(ms.recorded),
+                static_cast<unsigned long long>(ms.skipped), static_cast<unsigned long long>(ms.collisionsMet), ms.frozen_s);
+    ImGui::Text("ghost tool   %s", ms.ghostValid ? "shown (solver's axis)" : "none");
+  }
   ImGui::Text("servo rate   %8.1f Hz", st.servoRate_hz);
   ImGui::Text("max period err %6.3f ms", st.maxPeriodError_ms);
   ImGui::Text("overruns     %8llu", static_cast<unsigned long long>(st.overruns));

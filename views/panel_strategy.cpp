@@ -9,15 +9,10 @@
 namespace hc::views {
 
 namespace {
-struct StrategyEdit {
-  int kind = 0; // 0 zigzag, 1 waterline, 2 iso-scallop, 3 pencil
-  ZigzagParams zigzag;
-  WaterlineParams waterline;
-  ScallopParams scallop;
-  PencilParams pencil;
-};
+using StrategyEdit = Workbench::StrategyForm;
 
-void startGenerate(Workbench& wb, const StrategyEdit& e) {
+// Generates the strategy on a worker; asNew: a new strategy, else the current one's new path.
+void startGenerate(Workbench& wb, const StrategyEdit& e, bool asNew) {
   if (!wb.part.model) {
     wb.log(LogLevel::Warning, "generate: the part's trees are not built yet");
     return;
@@ -27,7 +22,7 @@ void startGenerate(Workbench& wb, const StrategyEdit& e) {
   const StrategyEdit edit = e;
   const char* names[] = {"zigzag", "waterline", "iso-scallop", "pencil"};
   const std::string name = names[edit.kind];
-  wb.jobs.start("strategy " + name, [&wb, model, tool, edit, name](JobContext& ctx) -> JobRunner::Apply {
+  wb.jobs.start("strategy " + name, [&wb, model, tool, edit, name, asNew](JobContext& ctx) -> JobRunner::Apply {
     StrategyCallbacks cb;
     cb.progress = [&ctx](double f) { ctx.progress(f); };
     cb.cancelled = [&ctx] { return ctx.cancelled(); };
@@ -44,10 +39,11 @@ void startGenerate(Workbench& wb, const StrategyEdit& e) {
       throw JobCancelled{};
     }
     if (path.strategy.empty()) path.strategy = name;
-    return [&wb, path = std::move(path), name]() mutable {
+    return [&wb, path = std::move(path), name, asNew]() mutable {
       wb.log(LogLevel::Info, name + ": " + std::to_string(path.pointCount()) + " CL points in " +
                                  std::to_string(path.passes.size()) + " passes");
-      wb.addStrategy(std::move(path), name);
+      if (asNew) wb.addStrategy(std::move(path), name);
+      else wb.editStrategy(std::move(path), name);
     };
   });
 }
@@ -74,7 +70,7 @@ void drawPreview(const ClPath& path, const Box3& box) {
 } // namespace
 
 void drawStrategyPanel(Workbench& wb) {
-  static StrategyEdit s_edit;
+  StrategyEdit& s_edit = wb.strategyForm;
   const char* kinds[] = {"zig-zag", "waterline", "iso-scallop", "pencil cut"};
   ImGui::Combo("strategy", &s_edit.kind, kinds, 4);
   auto num = [](const char* label, double& v, double lo, double hi, const char* fmt = "%.3f") {
@@ -105,7 +101,9 @@ void drawStrategyPanel(Workbench& wb) {
       ImGui::SliderInt("paths", &s_edit.pencil.paths, 1, 10);
       break;
   }
-  if (wb.button("Generate")) startGenerate(wb, s_edit);
+  if (wb.button("Generate")) startGenerate(wb, s_edit, true);
+  ImGui::SameLine();
+  if (wb.button("Regenerate") && wb.current.strategy) startGenerate(wb, s_edit, false);
   ImGui::SameLine();
   if (wb.button("Delete strategy") && wb.current.strategy) {
     const ProjectId id = wb.current.strategy;

@@ -1,70 +1,75 @@
 #pragma once
-// The session control's link to a running haptic session: mode, device, start / pause / stop,
-// live statistics, and each frame the latest servo snapshot (tool pose, proxy and device points,
-// collision state, force) and the newly recorded postures written into the ViewScene, with the
-// triangles they machine marked green.
+// The session control's link to a live haptic session: the real mode controllers of
+// haptics/modes (ManualController, SnapController, VerifyController) on the real 1 kHz servo
+// loop (haptics/servo_loop.h), with the haptic scene worker (local triangle sets + exact
+// shank/holder collision) beside it. Each frame the GUI takes the latest servo snapshot (tool
+// pose, proxy and device points, collision, force) and mode status (current CL point, the
+// solver's ghost tool) into the ViewScene, and the newly recorded postures (they go on to the
+// project's PostureRecorder, as `hapticam session` stores them).
 //
-// The session runs the real 1 kHz servo loop (haptics/servo_loop.h) on its own thread with the
-// haptic scene worker (local triangle sets + exact shank/holder collision) beside it. Devices:
-//   "simulated": the simulated pen (RealTime clock) held by the simulated operator, who traces
-//                the scene's CL path at speed_mm_s (the workbench plays a session by itself);
-//   "mouse":     the stylus device, posed by clicks/drags in the viewport (setStylus).
-// Controller: SnapSessionController below, the workbench's own snap/manual behaviour on top of
-// the haptics room's ProxyController, until the mode controllers of haptics/modes land.
+// A session starts in two steps: planSession() (a worker job: the orientation solve that gives
+// snap mode its ghost tools, the exact query of each verify test posture) and launch() (GUI
+// thread: controller, device, servo loop, worker, and for the simulated operator its hand).
 //
-// Threads: everything here is GUI-thread code except SnapSessionController::step (servo thread,
-// noexcept, no allocation: its CL points are fixed before the loop starts).
-#include "haptics/effects.h"
-#include "haptics/proxy_controller.h"
+// Devices:
+//   "simulated": the simulated pen held by the simulated operator. Pen and hand are the world
+//                outside the servo loop: they run on their own "hand" thread in real time
+//                (SimPenDevice, steady clock) and reach the servo loop through a link device
+//                (two lock-free triple buffers: pen state in, force out), as a USB pen would.
+//                The hand's eyes (the logic of haptics/modes' session runner: follow the lead
+//                to the current snap point / test posture, look at the ghost tool when the
+//                tool turns red, skip a point held red too long) run on that thread too, so
+//                the operator is only ever touched by one thread;
+//   "mouse":     the stylus device, posed by clicks in the viewport (setStylus).
+//
+// Threads: GUI-thread API. The servo thread only runs ServoLoop with the mode controller and
+// the link device's read/writeForce (copies through triple buffers, no allocation).
+#include "haptics/modes/manual_mode.h"
+#include "haptics/modes/mode_controller.h"
+#include "haptics/modes/snap_mode.h"
+#include "haptics/modes/verify_mode.h"
 #include "haptics/servo_loop.h"
+#include "model/collision/collision_query.h"
 #include "model/collision/part_model.h"
 #include "model/collision/tool.h"
 #include "model/core/posture.h"
+#include "model/strategy/orientation_solver.h"
 #include "views/view_scene.h"
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
 namespace hc {
-class SimPenDevice;
-class SimOperator;
 class StylusDevice;
 class SceneWorker;
 } // namespace hc
 
 namespace hc::views {
 
-// Snap (and manual) session behaviour on the servo thread:
-//  - the god-object proxy keeps the ball on the CL surface (ProxyController);
-//  - snap: a light SnapPoint hold at the next CL point; once the proxy comes within capture_mm
-//    of the path segment from it (or from one of the lookAhead after it) to the next CL point,
-//    that CL point is recorded with the pen's axis and the hold moves on (release to the next);
-//  - manual: a posture every recordEvery ticks while in contact;
-//  - both: a heavy TranslationFreeze while the shank/holder collides (the 3-DOF conversion).
-// User command codes: 1 = pause recording (values[0] = 1) / resume (0).
-class SnapSessionController : public ServoController {
-public:
-  SnapSessionController(double radius, std::vector<Vec3> clPoints, Mode mode);
-  const char* name() const noexcept override { return m_mode == Mode::Snap ? "snap" : "manual"; }
-  void enter(const ServoInput& in) noexcept override;
-  void step(const ServoInput& in, ServoOutput& out) noexcept override;
-  void command(const ServoCommand& cmd) noexcept override;
-
-  double capture_mm = 1.5;
-  int lookAhead = 20;
-  int recordEvery = 10;
-
-private:
-  ProxyController m_proxy;
-  std::vector<Vec3> m_cl;
-  Mode m_mode;
-  size_t m_next = 0;
-  SnapPoint m_snap;
-  TranslationFreeze m_freeze;
-  bool m_paused = false;
-  bool m_collidedSinceRecord = false, m_frozenSinceRecord = false;
-  uint64_t m_ticksInContact = 0;
+// Everything a live session needs, gathered on the GUI thread and completed by planSession().
+struct SessionPlan {
+  Mode mode = Mode::Snap;
+  std::string device = "simulated"; // "simulated" or "mouse"
+  double speed_mm_s = 30;           // the operator's lead (snap/verify) or trace (manual) speed
+  uint64_t seed = 1;
+  CollisionScene scene;             // part (+ fixtures) models
+  Tool tool;
+  ClPath path;                      // manual (optional route), snap
+  ToolPath test;                    // verify: the test tool path
+  OrientParams orient;              // the solver (ghost tool, the operator's oracle)
+  // Filled by planSession():
+  std::vector<Vec3> ghosts;         // snap: the solver's axis per CL point
+  std::vector<uint8_t> ghostValid;
+  std::vector<uint8_t> testCollides; // verify: test posture i collides (exact query)
+  double planMs = 0;
+  bool planned = false;
 };
+
+// Checks the plan and runs its heavy part (worker thread): throws InputError (source
+// "session") on an unusable plan; cancelled() is polled between points.
+void planSession(SessionPlan& plan, const std::function<bool()>& cancelled = {},
+                 const std::function<void(double)>& progress = {});
 
 class SessionLink {
 public:
@@ -81,9 +86,10 @@ public:
     const char* controller = "none";
   };
 
+  // What the session panel sets before Start.
   Mode mode = Mode::Snap;
   std::string device = "simulated"; // "simulated" (operator + pen) or "mouse" (stylus)
-  double speed_mm_s = 30;           // the operator's speed along the CL path
+  double speed_mm_s = 30;           // the operator's speed
   uint64_t seed = 1;                // the operator's seed
 
   SessionLink();
@@ -92,38 +98,49 @@ public:
   SessionLink& operator=(const SessionLink&) = delete;
 
   State state() const { return m_state; }
+  bool preparing() const { return m_preparing; }
+  void setPreparing(bool p) { m_preparing = p; }
   const Stats& stats() const { return m_stats; }
+  const ModeStatus& modeStatus() const { return m_mode; }
+  Mode runningMode() const { return m_plan.mode; }
   std::string statusText() const;
 
-  // Starts a session over the scene's part and CL path (resumes when paused). False with *why
-  // when it cannot (no part, no trees yet, no CL path for the simulated operator).
-  bool start(const ViewScene& scene, PartModelPtr part, std::string* why);
+  // Starts the planned session (GUI thread). False with *why when it cannot.
+  bool launch(SessionPlan plan, std::string* why);
+  // Pause / resume recording and leading (the modes' kModePause / kModeResume).
   void pause();
-  // Stops the servo loop and the worker; the session's postures move to takeFinished().
+  void resume();
+  // Stops the servo loop, the hand and the worker; the session's postures move to takeFinished().
   void stop();
-  // True once after stop() when the stopped session recorded postures; moves them out.
+  // True once after stop() when a session ran; moves its postures (all, record order) out.
   bool takeFinished(std::vector<Posture>& postures, ServoStats& stats);
-  // Once per frame (GUI thread): latest snapshot into the scene, drain the recorded postures
-  // (appended to scene.postures, their machined triangles marked). Returns how many arrived.
-  size_t update(ViewScene& scene);
+  // Once per frame (GUI thread): latest snapshot and mode status into the scene, drain the
+  // recorded postures (appended to scene.postures, their machined triangles marked, each handed
+  // to onPosture). Stops the session when its mode finished. Returns how many arrived.
+  size_t update(ViewScene& scene, const std::function<void(const Posture&)>& onPosture = {});
   // The stylus pose for the "mouse" device (viewport click), in the workpiece frame.
   void setStylus(const Vec3& position, const Vec3& axis);
   // Servo statistics so far (a copy; consistent after stop).
   ServoStats servoStats() const;
+  // The last session's mode counts (recorded, skipped, collisions met...) at stop.
+  const ModeStatus& finalModeStatus() const { return m_finalMode; }
+
+  class Hand; // the simulated operator's thread (session_link.cpp)
 
 private:
   State m_state = State::Stopped;
+  bool m_preparing = false;
   Stats m_stats;
-  PartModelPtr m_part;
-  Tool m_tool;
-  std::shared_ptr<SimPenDevice> m_pen;
-  std::shared_ptr<SimOperator> m_operator;
+  ModeStatus m_mode, m_finalMode;
+  SessionPlan m_plan;
   std::shared_ptr<StylusDevice> m_stylus;
-  std::unique_ptr<SnapSessionController> m_controller;
+  std::unique_ptr<ModeController> m_controller;
   std::unique_ptr<LocalSetExchange> m_sets;
   std::unique_ptr<TripleBuffer<CollisionState>> m_collision;
   std::unique_ptr<ServoLoop> m_loop;
   std::unique_ptr<SceneWorker> m_worker;
+  std::unique_ptr<Hand> m_hand;
+  ServoLoop* m_loopForHand = nullptr; // the hand posts its commands here once the loop runs
   std::vector<Posture> m_recorded;
   std::vector<uint32_t> m_scratch, m_changed;
   ServoStats m_finalStats;

@@ -46,7 +46,10 @@ Workbench::Workbench(GuiOptions options) : m_options(std::move(options)) {
   if (!m_options.script.empty()) m_script = std::make_unique<GuiScript>(GuiScript::load(m_options.script));
 }
 
-Workbench::~Workbench() { closeProject(); }
+Workbench::~Workbench() {
+  m_closing = true;
+  closeProject();
+}
 
 double Workbench::elapsed_s() const { return std::chrono::duration<double>(Clock::now() - m_start).count(); }
 
@@ -81,9 +84,15 @@ bool Workbench::projectCommand(const std::string& what, const std::function<void
     log(LogLevel::Error, what + ": no project open");
     return false;
   }
+  if (sessionBusy()) {
+    log(LogLevel::Warning, what + ": stop the session first");
+    return false;
+  }
   bool ok = true;
   try {
-    fn(*project);
+    // One undo step under the panel's own label (nested Project calls join it).
+    Project& p = *project;
+    p.command(what, [&] { fn(p); });
   } catch (const std::exception& e) {
     log(LogLevel::Error, what + ": " + e.what());
     ok = false;
@@ -93,7 +102,7 @@ bool Workbench::projectCommand(const std::string& what, const std::function<void
 }
 
 void Workbench::undo() {
-  if (session.state() != SessionLink::State::Stopped) {
+  if (sessionBusy()) {
     log(LogLevel::Warning, "undo: stop the session first");
     return;
   }
@@ -107,7 +116,7 @@ void Workbench::undo() {
 }
 
 void Workbench::redo() {
-  if (session.state() != SessionLink::State::Stopped) {
+  if (sessionBusy()) {
     log(LogLevel::Warning, "redo: stop the session first");
     return;
   }
@@ -130,56 +139,37 @@ bool hasId(const std::vector<R>& v, ProjectId id) {
 void Workbench::syncFromProject(bool reload) {
   if (!project) return;
   Project& p = *project;
+  // Metadata (ids, names, counts) here; the payloads (meshes, CL path, postures) are read on a
+  // worker over a second, read-only connection and installed when they arrive (readProject).
+  ProjectRead need;
   try {
+    lists.parts = p.parts(false);
+    lists.fixtures = p.parts(true);
+    lists.tools = p.tools();
+    lists.machines = p.machines();
+    lists.strategies = p.strategies();
+    lists.sessions = p.sessions();
+    lists.toolPaths = p.toolPaths();
+    ++lists.revision;
     // Part.
-    const auto parts = p.parts(false);
+    const auto& parts = lists.parts;
     if (!hasId(parts, current.part)) current.part = parts.empty() ? 0 : parts.back().id;
     if (current.part != m_shownPart) {
       m_shownPart = current.part;
-      const auto rep = m_partReports.find(current.part);
-      part = rep != m_partReports.end() ? rep->second : PartState{};
-      if (current.part) {
-        const PartRecord r = p.part(current.part);
-        TriMesh mesh = p.loadMesh(current.part);
-        if (rep == m_partReports.end()) {
-          part.name = r.name;
-          part.sourceFile = r.sourceFile;
-          part.report.triangles = part.report.trianglesRead = mesh.triangleCount();
-          part.report.uniqueVertices = part.report.verticesRead = mesh.vertexCount();
-          part.report.bbox = boundingBox(mesh);
-        }
-        scene.setPart(std::move(mesh), r.name);
-      } else {
-        scene.setPart(TriMesh{}, "");
-      }
-      // A model built by the import job is kept; otherwise frame() builds one on a worker.
-      if (part.model) m_partModelRevision = scene.partRevision;
+      need.part = true;
+      need.partId = current.part;
       m_shownSession = -1;
     }
     // Fixtures.
     std::vector<ProjectId> fixtureIds;
-    for (const auto& f : p.parts(true)) fixtureIds.push_back(f.id);
+    for (const auto& f : lists.fixtures) fixtureIds.push_back(f.id);
     if (fixtureIds != m_shownFixtures) {
       m_shownFixtures = fixtureIds;
-      scene.fixtures.clear();
-      for (ProjectId id : fixtureIds) scene.fixtures.push_back(p.loadMesh(id));
-      ++scene.fixturesRevision;
-      fixtureModels.clear();
-      auto meshes = std::make_shared<std::vector<TriMesh>>(scene.fixtures);
-      const uint64_t rev = scene.fixturesRevision;
-      jobs.start("build fixture trees", [this, meshes, rev](JobContext& ctx) -> JobRunner::Apply {
-        std::vector<PartModelPtr> models;
-        for (const auto& m : *meshes) {
-          if (ctx.cancelled()) throw JobCancelled{};
-          models.push_back(PartModel::build(m));
-        }
-        return [this, models, rev] {
-          if (scene.fixturesRevision == rev) fixtureModels = models;
-        };
-      });
+      need.fixtures = true;
+      need.fixtureIds = fixtureIds;
     }
     // Strategy (of the current part) before the tool: a strategy names its tool.
-    const auto strategies = p.strategies();
+    const auto& strategies = lists.strategies;
     const bool strategyOk = std::any_of(strategies.begin(), strategies.end(), [&](const StrategyRecord& s) {
       return s.id == current.strategy && (s.partId == current.part || s.partId == 0);
     });
@@ -188,31 +178,32 @@ void Workbench::syncFromProject(bool reload) {
       for (const auto& s : strategies)
         if (s.partId == current.part || s.partId == 0) current.strategy = s.id;
     }
-    const auto tools = p.tools();
+    const auto& tools = lists.tools;
     if (!hasId(tools, current.tool)) {
       current.tool = tools.empty() ? 0 : tools.front().id;
       for (const auto& s : strategies)
         if (s.id == current.strategy && hasId(tools, s.toolId)) current.tool = s.toolId;
     }
-    const std::string spec = current.tool ? p.toolRecord(current.tool).spec : toolSpec(Tool{});
+    std::string spec = toolSpec(Tool{});
+    for (const auto& t : tools)
+      if (t.id == current.tool) spec = t.spec;
     if (current.tool != m_shownTool || spec != m_shownToolSpec) {
       m_shownTool = current.tool;
       m_shownToolSpec = spec;
-      scene.tool = current.tool ? p.tool(current.tool) : Tool{};
+      scene.tool = current.tool ? parseToolSpec(spec) : Tool{};
       ++scene.toolRevision;
       m_shownSession = -1; // the reach changed: mark again
     }
     if (reload || current.strategy != m_shownStrategy) {
       m_shownStrategy = current.strategy;
-      scene.clPath = current.strategy ? p.loadClPath(current.strategy) : ClPath{};
+      need.path = true;
+      need.strategyId = current.strategy;
       for (const auto& s : strategies)
-        if (s.id == current.strategy) scene.clPath.strategy = s.kind;
-      ++scene.pathRevision;
-      scene.currentCl = -1;
+        if (s.id == current.strategy) need.strategyKind = s.kind;
     }
     // Session (of the current part); a running session owns the postures shown.
     if (session.state() == SessionLink::State::Stopped) {
-      const auto sessions = p.sessions();
+      const auto& sessions = lists.sessions;
       const bool sessionOk = std::any_of(sessions.begin(), sessions.end(), [&](const SessionRecord& s) {
         return s.id == current.session && (s.partId == current.part || s.partId == 0);
       });
@@ -223,10 +214,8 @@ void Workbench::syncFromProject(bool reload) {
       }
       if (reload || current.session != m_shownSession) {
         m_shownSession = current.session;
-        scene.postures = current.session ? p.loadPostures(current.session) : std::vector<Posture>{};
-        ++scene.posturesRevision;
-        if (scene.selectedPosture >= int(scene.postures.size())) scene.selectedPosture = -1;
-        m_machinedPending = true;
+        need.postures = true;
+        need.sessionId = current.session;
       }
     }
     // Edit menu.
@@ -242,6 +231,112 @@ void Workbench::syncFromProject(bool reload) {
     if (!h.empty() && h.back().onRedoStack) history.redoLabel = h.back().label;
   } catch (const std::exception& e) {
     log(LogLevel::Error, p.path() + ": " + e.what());
+  }
+  readProject(need);
+}
+
+void Workbench::readProject(ProjectRead need) {
+  if (m_readPending) {
+    // A newer read supersedes the one in flight: it takes over what that one was to read.
+    const ProjectRead& o = m_pendingRead;
+    if (o.part && !need.part) {
+      need.part = true;
+      need.partId = o.partId;
+    }
+    if (o.fixtures && !need.fixtures) {
+      need.fixtures = true;
+      need.fixtureIds = o.fixtureIds;
+    }
+    if (o.path && !need.path) {
+      need.path = true;
+      need.strategyId = o.strategyId;
+      need.strategyKind = o.strategyKind;
+    }
+    if (o.postures && !need.postures) {
+      need.postures = true;
+      need.sessionId = o.sessionId;
+    }
+  }
+  if (!need.part && !need.fixtures && !need.path && !need.postures) return;
+  if (!project || m_closing) return;
+  m_pendingRead = need;
+  m_readPending = true;
+  const uint64_t gen = ++m_readGeneration;
+  const std::string path = project->path();
+  jobs.start("read project", [this, path, need, gen](JobContext& ctx) -> JobRunner::Apply {
+    OpenOptions oo;
+    oo.readOnly = true;
+    oo.integrityCheck = false; // checked when the document was opened
+    Project q = Project::open(path, oo);
+    auto got = std::make_shared<ProjectPayload>();
+    if (need.part && need.partId) {
+      got->partRecord = q.part(need.partId);
+      got->mesh = q.loadMesh(need.partId);
+    }
+    ctx.progress(0.5);
+    if (need.fixtures)
+      for (ProjectId id : need.fixtureIds) got->fixtures.push_back(q.loadMesh(id));
+    if (need.path && need.strategyId) got->path = q.loadClPath(need.strategyId);
+    if (need.postures && need.sessionId) got->postures = q.loadPostures(need.sessionId);
+    return [this, need, gen, got] {
+      if (gen != m_readGeneration) return; // superseded by a newer read
+      m_readPending = false;
+      installPayload(need, std::move(*got));
+    };
+  });
+}
+
+void Workbench::installPayload(const ProjectRead& need, ProjectPayload got) {
+  if (need.part) {
+    const auto rep = m_partReports.find(need.partId);
+    part = rep != m_partReports.end() ? rep->second : PartState{};
+    if (need.partId) {
+      if (rep == m_partReports.end()) {
+        part.name = got.partRecord.name;
+        part.sourceFile = got.partRecord.sourceFile;
+        part.report.triangles = part.report.trianglesRead = got.mesh.triangleCount();
+        part.report.uniqueVertices = part.report.verticesRead = got.mesh.vertexCount();
+        part.report.bbox = boundingBox(got.mesh);
+      }
+      scene.setPart(std::move(got.mesh), got.partRecord.name);
+    } else {
+      scene.setPart(TriMesh{}, "");
+    }
+    // A model built by the import job is kept; otherwise frame() builds one on a worker.
+    if (part.model) m_partModelRevision = scene.partRevision;
+    fitAll();
+  }
+  if (need.fixtures) {
+    scene.fixtures = std::move(got.fixtures);
+    ++scene.fixturesRevision;
+    fixtureModels.clear();
+    auto meshes = std::make_shared<std::vector<TriMesh>>(scene.fixtures);
+    const uint64_t rev = scene.fixturesRevision;
+    jobs.start("build fixture trees", [this, meshes, rev](JobContext& ctx) -> JobRunner::Apply {
+      std::vector<PartModelPtr> models;
+      for (const auto& m : *meshes) {
+        if (ctx.cancelled()) throw JobCancelled{};
+        models.push_back(PartModel::build(m));
+      }
+      return [this, models, rev] {
+        if (scene.fixturesRevision == rev) fixtureModels = models;
+      };
+    });
+  }
+  if (need.path) {
+    scene.clPath = std::move(got.path);
+    if (!need.strategyKind.empty()) scene.clPath.strategy = need.strategyKind;
+    ++scene.pathRevision;
+    scene.currentCl = -1;
+  }
+  if (need.postures || need.part) {
+    if (session.state() == SessionLink::State::Stopped) {
+      if (need.postures) scene.postures = std::move(got.postures);
+      ++scene.posturesRevision;
+      if (scene.selectedPosture >= int(scene.postures.size())) scene.selectedPosture = -1;
+      postureEdit.of = -2;
+      m_machinedPending = true;
+    }
   }
 }
 
@@ -281,7 +376,11 @@ void Workbench::recomputeMachined() {
 }
 
 void Workbench::closeProject() {
-  session.stop();
+  if (session.state() != SessionLink::State::Stopped || m_recorder) {
+    // Nothing recorded is lost: the session is stored before the project closes.
+    session.stop();
+    recordFinishedSession();
+  }
   std::vector<Posture> dropped;
   ServoStats st;
   session.takeFinished(dropped, st);
@@ -301,6 +400,9 @@ void Workbench::installProject(std::unique_ptr<Project> p, bool scratch) {
   m_shownPart = m_shownTool = m_shownStrategy = m_shownSession = -1;
   m_shownFixtures.assign(1, -1);
   m_shownToolSpec.clear();
+  m_readPending = false;
+  ++m_readGeneration;
+  lists = {};
   scene.postures.clear();
   scene.selectedPosture = -1;
   scene.toolPose.reset();
@@ -452,7 +554,30 @@ void Workbench::addStrategy(ClPath path, const std::string& kind) {
   });
 }
 
+void Workbench::editStrategy(ClPath path, const std::string& kind) {
+  if (!current.strategy) {
+    addStrategy(std::move(path), kind);
+    return;
+  }
+  const ProjectId id = current.strategy;
+  projectCommand("edit strategy", [&](Project& p) {
+    const StrategyRecord r = p.strategy(id);
+    StrategyInput s;
+    s.name = r.name;
+    s.kind = kind;
+    s.paramsJson = path.paramsJson.empty() ? "{}" : path.paramsJson;
+    s.partId = r.partId;
+    s.toolId = current.tool;
+    s.path = std::move(path);
+    p.editStrategy(id, s);
+  });
+}
+
 void Workbench::setPostures(std::vector<Posture> postures, const std::string& label) {
+  if (m_readPending) {
+    log(LogLevel::Warning, label + ": the session's postures are still being read; try again");
+    return;
+  }
   if (!current.session) {
     log(LogLevel::Warning, label + ": no session (record one first)");
     return;
@@ -460,37 +585,138 @@ void Workbench::setPostures(std::vector<Posture> postures, const std::string& la
   projectCommand(label, [&](Project& p) { p.replaceSessionPostures(current.session, postures, label); });
 }
 
+bool Workbench::sessionBusy() const {
+  return session.state() != SessionLink::State::Stopped || sessionPreparing() || m_recorder != nullptr;
+}
+
+bool Workbench::sessionPreparing() const {
+  if (!m_sessionJob) return false;
+  for (const auto& j : jobs.running())
+    if (j.id == m_sessionJob) return true;
+  return false;
+}
+
+bool Workbench::startSession() {
+  if (session.state() == SessionLink::State::Paused) {
+    session.resume();
+    log(LogLevel::Info, "session resumed");
+    return true;
+  }
+  if (sessionBusy()) return false;
+  if (!project) {
+    log(LogLevel::Warning, "session: no project open");
+    return false;
+  }
+  if (!part.model) {
+    log(LogLevel::Warning, "session: the part's trees are still being built");
+    return false;
+  }
+  SessionPlan plan;
+  plan.mode = session.mode;
+  plan.device = session.device;
+  plan.speed_mm_s = session.speed_mm_s;
+  plan.seed = session.seed;
+  plan.scene.part = part.model;
+  plan.scene.fixtures = fixtureModels;
+  plan.tool = scene.tool;
+  plan.path = scene.clPath;
+  if (plan.mode == Mode::Verify) plan.test.postures = scene.postures; // the shown session is the test path
+  plan.orient.maxTiltDeg = 45;
+  plan.orient.tiltSteps = 9;
+  const uint64_t partRev = scene.partRevision;
+  m_sessionJob = jobs.start(std::string("prepare ") + modes::modeLabel(plan.mode) + " session",
+                            [this, plan, partRev](JobContext& ctx) mutable -> JobRunner::Apply {
+    planSession(plan, [&ctx] { return ctx.cancelled(); }, [&ctx](double f) { ctx.progress(f); });
+    if (ctx.cancelled()) throw JobCancelled{};
+    return [this, plan = std::move(plan), partRev]() mutable {
+      if (scene.partRevision != partRev) {
+        log(LogLevel::Warning, "session: the part changed while it was prepared; press Start again");
+        return;
+      }
+      std::string why;
+      const double planMs = plan.planMs;
+      const Mode mode = plan.mode;
+      if (!session.launch(std::move(plan), &why)) {
+        log(LogLevel::Warning, "session: " + why);
+        return;
+      }
+      scene.postures.clear();
+      ++scene.posturesRevision;
+      scene.selectedPosture = -1;
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "%s session started (prepared in %.0f ms off the GUI thread)", modes::modeLabel(mode), planMs);
+      log(LogLevel::Info, buf);
+    };
+  });
+  return true;
+}
+
+void Workbench::pushSessionPosture(const Posture& p) {
+  if (!project) return;
+  if (!m_recorder) {
+    // The session's row and its undo step open with the first posture (no empty sessions).
+    SessionInput in;
+    in.name = std::string(modes::modeLabel(session.runningMode())) + " session " + std::to_string(project->sessions().size() + 1);
+    in.mode = session.runningMode();
+    in.partId = current.part;
+    in.toolId = current.tool;
+    in.strategyId = current.strategy;
+    in.state = SessionState::Recording;
+    try {
+      m_recorder = project->startRecording(in);
+    } catch (const std::exception& e) {
+      log(LogLevel::Error, std::string("record session: ") + e.what());
+      return;
+    }
+    m_recorderPushed = 0;
+  }
+  while (!m_recorder->push(p)) m_recorder->flush();
+  ++m_recorderPushed;
+}
+
 void Workbench::recordFinishedSession() {
   std::vector<Posture> postures;
   ServoStats st;
   if (!session.takeFinished(postures, st)) return;
-  if (postures.empty()) {
+  // Postures the servo ring still held at stop: into the recording too.
+  for (size_t i = m_recorderPushed; i < postures.size(); ++i) pushSessionPosture(postures[i]);
+  if (!m_recorder) {
     log(LogLevel::Warning, "session stopped: nothing recorded");
     syncFromProject(true);
     return;
   }
+  const ModeStatus& ms = session.finalModeStatus();
   nlohmann::json stats;
   stats["servo_rate_hz"] = st.rate_hz();
   stats["ticks"] = st.ticks;
   stats["overruns"] = st.overruns;
   stats["max_period_error_ms"] = st.maxPeriodError_ms;
   stats["p99_period_error_ms"] = st.periodErrorQuantile_ms(0.99);
+  stats["p999_period_error_ms"] = st.periodErrorQuantile_ms(0.999);
+  stats["max_compute_ms"] = st.maxCompute_ms;
   stats["device"] = session.device;
-  const size_t n = postures.size();
-  projectCommand("record session", [&](Project& p) {
-    SessionInput in;
-    in.name = "session " + std::to_string(p.sessions().size() + 1);
-    in.mode = session.mode;
-    in.partId = current.part;
-    in.toolId = current.tool;
-    in.strategyId = current.strategy;
-    in.state = SessionState::Done;
-    in.statsJson = stats.dump();
-    current.session = p.addSession(in, postures);
-  });
-  char buf[160];
-  std::snprintf(buf, sizeof buf, "session recorded: %zu postures, servo %.1f Hz over %.1f s, %llu overruns", n,
-                st.rate_hz(), st.elapsed_s, static_cast<unsigned long long>(st.overruns));
+  stats["mode"] = modes::modeLabel(session.runningMode());
+  stats["postures"] = postures.size();
+  stats["cl_total"] = ms.total;
+  stats["skipped"] = ms.skipped;
+  stats["collisions_met"] = ms.collisionsMet;
+  stats["frozen_s"] = ms.frozen_s;
+  stats["live"] = true;
+  const ProjectId id = m_recorder->sessionId();
+  try {
+    m_recorder->finish(SessionState::Done, stats.dump());
+    if (!m_recorder->lastError().empty()) log(LogLevel::Error, "record session: " + m_recorder->lastError());
+  } catch (const std::exception& e) {
+    log(LogLevel::Error, std::string("record session: ") + e.what());
+  }
+  m_recorder.reset();
+  m_recorderPushed = 0;
+  current.session = id;
+  syncFromProject(true);
+  char buf[200];
+  std::snprintf(buf, sizeof buf, "session recorded: %zu postures, servo %.1f Hz over %.1f s, p99 period error %.3f ms, %llu overruns",
+                postures.size(), st.rate_hz(), st.elapsed_s, st.periodErrorQuantile_ms(0.99),
+                static_cast<unsigned long long>(st.overruns));
   log(LogLevel::Info, buf);
 }
 
@@ -651,6 +877,7 @@ int Workbench::run() {
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
   // A session still running at exit is recorded like a stopped one (nothing is lost).
+  m_closing = true;
   session.stop();
   recordFinishedSession();
   closeProject();
@@ -675,7 +902,8 @@ void Workbench::frame() {
   glfwPollEvents();
   jobs.poll();
   stepScript();
-  session.update(scene);
+  session.setPreparing(sessionPreparing());
+  session.update(scene, [this](const Posture& p) { pushSessionPosture(p); });
   if (session.state() == SessionLink::State::Stopped) recordFinishedSession();
   if (onFrame) onFrame(*this);
   if (part.model == nullptr && !scene.part.empty() && m_partModelRevision != scene.partRevision) rebuildPartModel();

@@ -8,6 +8,7 @@
 // session's servo loop (read through its snapshot only).
 #include "model/collision/part_model.h"
 #include "model/geom/mesh_report.h"
+#include "model/strategy/strategies.h"
 #include "views/file_dialog.h"
 #include "views/gui_script.h"
 #include "views/job_runner.h"
@@ -16,6 +17,7 @@
 #include "views/session_link.h"
 #include "views/settings.h"
 #include "views/project_link.h"
+#include "projects/posture_recorder.h"
 #include "views/view_scene.h"
 #include <chrono>
 #include <deque>
@@ -89,8 +91,16 @@ public:
   // Makes another part / tool / strategy / session current (view state, not an undo step).
   void selectCurrent(const DocIds& ids);
   void saveAs(const std::string& path);
-  // The session just stopped: its postures become a project session (one undo step).
+  // Session control: plans the session (the solver's ghost tools, the verify test's collisions)
+  // on a worker, then launches it on the servo loop. Returns false (logged) when it cannot.
+  bool startSession();
+  // The session just stopped: its postures complete the project session that the
+  // PostureRecorder streamed them into while it ran (one undo step, "record session").
   void recordFinishedSession();
+  // True while a session is being prepared, runs, or its recording is open: project commands,
+  // undo and redo wait for it.
+  bool sessionBusy() const;
+  bool sessionPreparing() const;
   // Document actions (menu, panels, script); errors go to the log.
   void newDocument();
   void openSample(const std::string& name);
@@ -99,6 +109,8 @@ public:
   // Panel commands (each one undo step through the project).
   void setTool(const Tool& tool, const std::string& label, bool asNew = false);
   void addStrategy(ClPath path, const std::string& kind);
+  // The current strategy gets a new CL path (and parameters): [edit strategy].
+  void editStrategy(ClPath path, const std::string& kind);
   void setPostures(std::vector<Posture> postures, const std::string& label);
   void selectPosture(int index, bool jump);
   void jumpTo(const Vec3& position, const Vec3& axis);
@@ -112,7 +124,32 @@ public:
   std::vector<FrameTiming> timings;
   // Called once per frame before the panels are drawn (benchmarks drive the scene from it).
   std::function<void(Workbench&)> onFrame;
+  // The project's lists as last read (after every change; panels draw from these, not from
+  // per-frame queries).
+  struct ProjectLists {
+    std::vector<PartRecord> parts, fixtures;
+    std::vector<ToolRecord> tools;
+    std::vector<MachineRecord> machines;
+    std::vector<StrategyRecord> strategies;
+    std::vector<SessionRecord> sessions;
+    std::vector<ToolPathRecord> toolPaths;
+    uint64_t revision = 0;
+  } lists;
+  // True while payloads (meshes, CL path, postures) are being read on a worker.
+  bool readingProject() const { return m_readPending; }
   void selectTab(const std::string& tab) { m_tabRequest = tab; }
+  // Edit fields of the panels that a script can fill like a person typing (views/gui_script.h).
+  struct PostureEdit {
+    float values[6] = {0, 0, 0, 0, 0, 1}; // position, axis of the selected posture
+    int of = -2;                          // the posture they were loaded from
+  } postureEdit;
+  struct StrategyForm {
+    int kind = 0; // 0 zigzag, 1 waterline, 2 iso-scallop, 3 pencil
+    ZigzagParams zigzag;
+    WaterlineParams waterline;
+    ScallopParams scallop;
+    PencilParams pencil;
+  } strategyForm;
 
   ViewScene scene;
   PartState part;
@@ -154,6 +191,26 @@ public:
   float viewX = 0, viewY = 0, viewW = 0, viewH = 0;
 
 private:
+  // What syncFromProject reads on a worker, and what that read brings back.
+  struct ProjectRead {
+    bool part = false, fixtures = false, path = false, postures = false;
+    ProjectId partId = 0, strategyId = 0, sessionId = 0;
+    std::vector<ProjectId> fixtureIds;
+    std::string strategyKind;
+  };
+  struct ProjectPayload {
+    PartRecord partRecord;
+    TriMesh mesh;
+    std::vector<TriMesh> fixtures;
+    ClPath path;
+    std::vector<Posture> postures;
+  };
+  void readProject(ProjectRead need);
+  void installPayload(const ProjectRead& need, ProjectPayload got);
+  ProjectRead m_pendingRead;
+  bool m_readPending = false;
+  bool m_closing = false; // exiting: no more reads
+  uint64_t m_readGeneration = 0;
   void frame();
   void drawMenuBar();
   void drawPanels();
@@ -193,6 +250,12 @@ private:
   std::vector<ProjectId> m_shownFixtures;
   bool m_machinedPending = false;
   std::map<ProjectId, PartState> m_partReports; // import reports (and built models) by part id
+  // The live session's recording (projects/posture_recorder.h), opened at its first posture.
+  std::map<std::string, std::string> m_dumps; // script: saved project dumps by name
+  std::unique_ptr<PostureRecorder> m_recorder;
+  size_t m_recorderPushed = 0;
+  int m_sessionJob = 0;
+  void pushSessionPosture(const Posture& p);
 };
 
 // Panels: one per file (views/panel_<name>.cpp), each drawing into the current ImGui window.

@@ -5,6 +5,7 @@
 #define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
 #include "imgui_impl_glfw.h"
+#include <cmath>
 #include <iostream>
 
 namespace hc::views {
@@ -137,13 +138,65 @@ void Workbench::stepScript() {
           scene.currentCl = v["cl"].get<int>();
           if (const ClPoint* cl = scene.clPoint(scene.currentCl)) jumpTo(cl->cl, Vec3::UnitZ());
           else throw InputError(where, "no CL point " + std::to_string(scene.currentCl));
-        } else throw InputError(where, "select needs \"posture\" or \"cl\"");
+        } else if (v.contains("part") || v.contains("tool") || v.contains("session") || v.contains("strategy")) {
+          // As a click on a row of the project panel: index into its list, -1 = the last.
+          DocIds ids = current;
+          auto pick = [&](const char* key, const auto& list, ProjectId& id) {
+            if (!v.contains(key)) return;
+            const long i = v[key].get<long>();
+            const long n = long(list.size());
+            const long k = i < 0 ? n + i : i;
+            if (k < 0 || k >= n) throw InputError(where, std::string("no ") + key + " " + std::to_string(i));
+            id = list[size_t(k)].id;
+          };
+          pick("part", lists.parts, ids.part);
+          pick("tool", lists.tools, ids.tool);
+          pick("session", lists.sessions, ids.session);
+          pick("strategy", lists.strategies, ids.strategy);
+          selectCurrent(ids);
+        } else throw InputError(where, "select needs \"posture\", \"cl\", \"part\", \"tool\", \"session\" or \"strategy\"");
       } else if (a == "plane") {
         GuidePlane g;
         g.axis = v.value("axis", 2);
         g.value = v.value("value", 0.0);
         scene.guidePlane = g;
       } else if (a == "enlarged") scene.showEnlarged = v.get<bool>();
+      else if (a == "dump") {
+        if (!project) throw InputError(where, "no project open");
+        m_dumps[v.get<std::string>()] = project->dump();
+      } else if (a == "editPosture") {
+        // Types into the posture panel's edit fields (press "Apply edit" after).
+        if (scene.selectedPosture < 0) throw InputError(where, "editPosture: select a posture first");
+        if (v.contains("position")) {
+          const Vec3 p = vec3Of(v["position"], where);
+          for (int i = 0; i < 3; ++i) postureEdit.values[i] = float(p[i]);
+        }
+        if (v.contains("axis")) {
+          const Vec3 ax = vec3Of(v["axis"], where);
+          for (int i = 0; i < 3; ++i) postureEdit.values[3 + i] = float(ax[i]);
+        }
+        postureEdit.of = scene.selectedPosture;
+      } else if (a == "strategy") {
+        // Sets the strategy editor's fields (press "Generate" or "Regenerate" after).
+        const std::string kind = v.value("kind", "zigzag");
+        const char* kinds[] = {"zigzag", "waterline", "iso-scallop", "pencil"};
+        int k = -1;
+        for (int i = 0; i < 4; ++i)
+          if (kind == kinds[i]) k = i;
+        if (k < 0) throw InputError(where, "unknown strategy '" + kind + "' (zigzag, waterline, iso-scallop, pencil)");
+        strategyForm.kind = k;
+        auto num = [&](const char* key, double& field) {
+          if (!v.contains(key)) return;
+          const double x = v[key].get<double>();
+          if (!std::isfinite(x) || x <= 0) throw InputError(where, std::string(key) + " must be > 0");
+          field = x;
+        };
+        num("stepover", strategyForm.zigzag.stepover);
+        num("step", strategyForm.zigzag.step);
+        num("zStep", strategyForm.waterline.zStep);
+        num("scallop", strategyForm.scallop.scallop);
+        if (v.contains("angle")) strategyForm.zigzag.angleDeg = strategyForm.scallop.angleDeg = v["angle"].get<double>();
+      }
       else if (a == "pick") {
         if (!v.is_array() || v.size() != 2) throw InputError(where, "pick needs [x, y] viewport pixels");
         const Ray ray = camera.rayThroughPixel(v[0].get<double>(), v[1].get<double>(), viewW, viewH);
@@ -155,6 +208,15 @@ void Workbench::stepScript() {
         takeScreenshot(m_script->resolve(v.get<std::string>()));
         return; // taken at the end of this frame
       } else if (a == "log") log(LogLevel::Info, v.get<std::string>());
+      else if (a == "print") {
+        // The state and the log lines so far, on stdout (for a test's record and a person).
+        std::cout << "[" << where << "] " << v.get<std::string>() << ": part '" << scene.partName << "' "
+                  << scene.part.triangleCount() << " triangles, " << scene.clPath.pointCount() << " CL points, "
+                  << scene.postures.size() << " postures, " << scene.machinedCount() << " machined, "
+                  << (project ? project->sessions().size() : 0) << " sessions, next undo '" << history.undoLabel << "'\n";
+        for (const auto& l : logLines) std::cout << "  log " << l.time_s << " s: " << l.text << "\n";
+        std::cout.flush();
+      }
       else if (a == "quit") {
         requestQuit(v.is_number_integer() ? v.get<int>() : 0);
         return;
@@ -190,6 +252,25 @@ void Workbench::stepScript() {
           fail("part '" + scene.partName + "' != " + v["part"].dump());
         if (v.contains("picked") && scene.picked.has_value() != v["picked"].get<bool>())
           fail(std::string("picked ") + (scene.picked ? "yes" : "no"));
+        if (v.contains("dumpEquals")) {
+          const std::string name = v["dumpEquals"].get<std::string>();
+          const auto it = m_dumps.find(name);
+          if (it == m_dumps.end()) throw InputError(where, "no dump named '" + name + "' (a {\"dump\": NAME} step saves one)");
+          if (!project) fail("no project open");
+          const std::string now = project->dump();
+          if (now != it->second) {
+            // The first line that differs, for the message.
+            size_t i = 0;
+            while (i < now.size() && i < it->second.size() && now[i] == it->second[i]) ++i;
+            const size_t ls = now.rfind('\n', i == 0 ? 0 : i - 1);
+            const size_t from = ls == std::string::npos ? 0 : ls + 1;
+            fail("project dump differs from '" + name + "' at: " + now.substr(from, 160) + " | was: " +
+                 it->second.substr(from, 160));
+          }
+        }
+        if (v.contains("sessionRunning") &&
+            (session.state() != SessionLink::State::Stopped) != v["sessionRunning"].get<bool>())
+          fail(std::string("session ") + (session.state() != SessionLink::State::Stopped ? "running" : "not running"));
         if (v.contains("noErrors") && v["noErrors"].get<bool>())
           for (const auto& l : logLines)
             if (l.level == LogLevel::Error) fail("error in the log: " + l.text);

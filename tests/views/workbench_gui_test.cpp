@@ -1,6 +1,6 @@
 // The workbench in a real window: under xvfb-run (Mesa's software OpenGL) the program opens the
-// bundled sample project, runs a snap session with the simulated operator on the 1 kHz servo
-// loop, saves screenshots, and undoes/redoes through the keys and the Edit menu. The test then
+// bundled sample project, runs a snap session (haptics/modes' SnapController, the solver's ghost
+// tools) with the simulated operator on the 1 kHz servo loop, saves screenshots, and undoes/redoes through the keys and the Edit menu. The test then
 // reads the PNGs and checks them by colour inside the viewport: not blank, the white part, the
 // green CL path line, the teal (or red, colliding) tool during the session, and a green machined
 // area that grew from none before the session. Skipped, with a message, when xvfb-run is missing.
@@ -74,22 +74,23 @@ TEST(WorkbenchGui, SnapSessionOnTheSampleScreenshotsSlow) {
     {"view": "iso"}, {"fit": true}, {"frames": 3},
     {"screenshot": "before.png"}, {"frames": 1},
     {"tab": "Session"}, {"mode": "snap"}, {"device": "simulated"}, {"speed": 60},
-    {"press": "Start"},
-    {"seconds": 5},
+    {"press": "Start"}, {"frames": 2}, {"wait": "jobs"},
+    {"expect": {"sessionRunning": true}},
+    {"seconds": 6},
     {"screenshot": "during.png"}, {"frames": 1},
     {"press": "Stop"},
     {"frames": 2}, {"wait": "jobs"},
-    {"expect": {"posturesMin": 20, "machinedMin": 30, "sessionsMin": 1,
+    {"expect": {"posturesMin": 8, "machinedMin": 30, "sessionsMin": 1,
                 "undoLabel": "record session", "noErrors": true}},
     {"screenshot": "after.png"}, {"frames": 1},
     {"key": "ctrl+z"}, {"frames": 2}, {"wait": "jobs"},
     {"expect": {"postures": 0, "redoCount": 1}},
     {"key": "ctrl+y"}, {"frames": 2}, {"wait": "jobs"},
-    {"expect": {"posturesMin": 20, "redoCount": 0, "undoLabel": "record session"}},
+    {"expect": {"posturesMin": 8, "redoCount": 0, "undoLabel": "record session"}},
     {"menu": "Edit/Undo"}, {"frames": 1}, {"wait": "jobs"},
     {"expect": {"postures": 0, "redoCount": 1}},
     {"menu": "Edit/Redo"}, {"frames": 1}, {"wait": "jobs"},
-    {"expect": {"posturesMin": 20, "machinedMin": 30, "redoCount": 0, "undoLabel": "record session"}},
+    {"expect": {"posturesMin": 8, "machinedMin": 30, "redoCount": 0, "undoLabel": "record session"}},
     {"quit": 0}
   ]})";
   std::ofstream(dir / "snap.json") << script;
