@@ -16,7 +16,8 @@
 // in one canonical vertex order, so the two triangles of an edge always make opposite choices and
 // a closed mesh gives every ray an even number of hits. Triangles whose projection has zero area
 // are never hit by a perturbed ray. Hits are sorted along the ray and paired in order (parity);
-// an odd count means the mesh is not closed and is an InputError.
+// an odd count means the mesh is not closed and is an InputError. Parity makes the overlap of two
+// shells of one mesh empty (XOR): give overlapping solids as separate volumes.
 //
 // Volume estimates: each family gives h^2 times the total segment length (the midpoint rule over
 // the ray plane). The error is at the silhouette and at faces crossing rays at grazing angles; it
@@ -26,7 +27,9 @@
 // shank+holder (clearance included, the seed's "holder portion") and, separately, the cutting
 // portion. Each overlap of one material segment with one portion's interval along the ray gives
 // one DexelHit: the penetration length along the ray, the centre of the intersected dexel element
-// (the material segment) and the mid point of the intersected part — the DexelContact of
+// (the whole material segment, as force_torque.h reads the seed's P_Dj; for a long segment it
+// lies far from the contact, and the torque of eq. 11 with it differs from the moment taken at
+// the mid point) and the mid point of the intersected part — the DexelContact of
 // haptics/force_torque.h (eqs. 9-11). The rays visited are restricted by each tool piece's
 // axis-aligned bounds (shank, each holder, the cutter's parts), tested against tiles of 8 x 8 rays
 // that keep the range of their material along the rays, then against each ray. The query is
@@ -49,7 +52,8 @@
 //     by slerp), close enough that every placement of the true motion is within `tolerance` of
 //     a sampled one (translation and turn together), so any point of the true sweep is within
 //     `tolerance` of the removed set.
-// Removal is idempotent: cutting the same move twice removes nothing more.
+// Removal is idempotent: cutting the same move twice removes nothing more. Removal changes the
+// volume: it must not run while another thread queries it.
 #include "model/collision/tool.h"
 #include "model/core/types.h"
 #include "model/geom/tri_mesh.h"
