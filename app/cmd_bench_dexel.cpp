@@ -5,8 +5,8 @@
 // own (divergence theorem) volume, the interference query (tool body and cutting portion per
 // dexel) at random postures near the top surface, and the stock removal of a ball-end sweep per
 // path segment (fixed axis, and with the axis turning 2 degrees per segment, tolerance 0.01 mm).
-// The interference is timed at full resolution (split by whether the body meets material) and
-// at stride 2 (every other ray in both directions).
+// The interference is timed at full resolution (split by whether the body meets material), at
+// stride 2 (every other ray in both directions), and on a z-dexel volume (z rays only).
 #include "app/command.h"
 #include "app/part_source.h"
 #include "model/collision/dexel_volume.h"
@@ -196,6 +196,16 @@ int runBenchDexel(Args& a) {
     for (const Posture& p : postures)
       found2 += timed(q2, [&] { return vol.interference(tool, p.ref, p.axis, hits.data(), hits.size(), 2); }).found;
 
+    // A z-dexel volume (z family only) of the same part: build time, memory and the same queries.
+    hc::DexelVolumeOptions zopt = opt;
+    zopt.triDexel = false;
+    const auto tz = Clock::now();
+    const hc::DexelVolume zvol = hc::DexelVolume::fromMesh(mesh, zopt, partName);
+    const double zBuildMs = std::chrono::duration<double, std::milli>(Clock::now() - tz).count();
+    Stat qz{"interference_zdexel", {}, {}};
+    for (const Posture& p : postures)
+      timed(qz, [&] { return zvol.interference(tool, p.ref, p.axis, hits.data(), hits.size()).found; });
+
     // Stock removal: a box of stock over the part's bounds; a zig-zag of 1 mm ball-end moves
     // 2 mm below the stock top (fixed vertical axis), then the same with the axis turning.
     hc::DexelVolume stock = hc::DexelVolume::box(bounds, opt);
@@ -236,6 +246,10 @@ int runBenchDexel(Args& a) {
     run["interference_no_body_hit"] = qFree.row();
     run["interference_body_hit"] = qBody.row();
     run["interference_stride2"] = q2.row();
+    run["zdexel_build_ms"] = zBuildMs;
+    run["zdexel_memory_mb"] = double(zvol.memoryBytes()) / (1024.0 * 1024.0);
+    run["zdexel_volume_rel_error"] = (zvol.volume() - meshVol) / meshVol;
+    run["interference_zdexel"] = qz.row();
     run["interference_stride2_mean_hits"] = double(found2) / double(postures.size());
     run["interference_mean_hits"] = double(found) / double(postures.size());
     run["interference_mean_rays_visited"] = double(visited) / double(postures.size());
@@ -255,12 +269,14 @@ int runBenchDexel(Args& a) {
                   vol.volume(), 100 * (vol.volume() - meshVol) / meshVol);
       std::printf("  %-26s %8s %10s %10s %10s %10s %10s\n", "us per call", "n", "median", "p99", "max", "wall_med",
                   "wall_p99");
-      for (const Stat* s : {&q, &qFree, &qBody, &q2, &sFixed, &sTurn}) {
+      for (const Stat* s : {&q, &qFree, &qBody, &q2, &qz, &sFixed, &sTurn}) {
         const nlohmann::json r = s->row();
         std::printf("  %-26s %8zu %10.2f %10.2f %10.2f %10.2f %10.2f\n", s->name.c_str(), s->us.size(),
                     r["median_us"].get<double>(), r["p99_us"].get<double>(), r["max_us"].get<double>(),
                     r["wall_median_us"].get<double>(), r["wall_p99_us"].get<double>());
       }
+      std::printf("  z-dexel only: built in %.0f ms, %.1f MB, volume %+.4f%% vs the mesh\n", zBuildMs,
+                  double(zvol.memoryBytes()) / (1024.0 * 1024.0), 100 * (zvol.volume() - meshVol) / meshVol);
       std::printf("  interference: %.0f hits and %.0f rays visited per query on average; %zu of %zu postures with "
                   "body hits, %zu with cutter hits, %zu truncated (buffer %zu)\n",
                   double(found) / double(postures.size()), double(visited) / double(postures.size()), bodyHits,
