@@ -25,6 +25,7 @@ namespace hc {
 
 struct OperatorParams {
   uint64_t seed = 1;
+  // Sources of these figures: haptics/modes/session_runner.h ("Operator parameters").
   double reactionDelay_s = 0.2;      // 0.15-0.25 s
   double bandwidth_hz = 3.0;         // positional bandwidth of the arm
   double tremorFreq_hz = 10.0;       // centre of the tremor band (8-12 Hz)

@@ -37,7 +37,10 @@ void ManualController::command(const ServoCommand& cmd) noexcept {
   case ServoCommand::Kind::User:
     if (cmd.code == kModeRecord) m_recordButton = true;
     else if (cmd.code == kModePause) m_s.paused = true;
-    else if (cmd.code == kModeResume) m_s.paused = false;
+    else if (cmd.code == kModeResume) {
+      m_s.paused = false;
+      m_suspended = false; // a fresh start where the hand has put the pen: the freeze may hold again
+    }
     else if (cmd.code == kModeSetGhost) {
       m_s.ghostValid = cmd.values[6] != 0;
       m_s.ghostPosition = Vec3(cmd.values[0], cmd.values[1], cmd.values[2]);

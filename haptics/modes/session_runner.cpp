@@ -354,6 +354,7 @@ SessionResult runSession(const SessionSetup& s) {
         if (t >= op->pathEndTime() + reaction) {
           post(ServoCommand::Kind::User, kModeResume);
           returning = false;
+          suspendedUntilFree = false;
           traceFrom(returnTo);
           freeSince = -1;
           furthest = returnTo;
@@ -428,25 +429,29 @@ SessionResult runSession(const SessionSetup& s) {
       }
       // The hand keeps the axis it has (it does not go back to upright).
       if (!verify) op->setPreferredAxis(penAxis);
-      if (s.mode == Mode::Manual && !handPaused && t - freeSince >= reaction) {
-        // The operator sees CL points left behind without a record (the recorded trace shows the
-        // gap), or has come to the end of the route with some still open: back to the first open
-        // one (seed 000 §5.2: "has to move the pen back to a previous position"). A point gone
-        // back to three times without success is given up.
-        const bool atEnd = t > op->pathEndTime() + reaction;
-        if (open + 2 < handIndex || atEnd) {
-          if (returnsTo[size_t(open)] >= 3) {
-            giveUp(open);
-          } else {
-            ++returnsTo[size_t(open)];
-            ++st.returns;
-            returning = true;
-            returnTo = open;
-            post(ServoCommand::Kind::User, kModePause);
-            std::vector<Vec3> back{op->intended()};
-            for (int32_t k = std::min(handIndex, int32_t(n) - 1); k >= open; --k) back.push_back(flat.cl[size_t(k)]);
-            op->setPath(std::move(back), s.leadSpeed_mm_s, t);
-          }
+    }
+    // Manual, free for a reaction time (or still red after a give-up with the route run out): the
+    // operator sees CL points left behind without a record (the recorded trace shows the gap), or
+    // has come to the end of the route with some still open: back to the first open one (seed 000
+    // §5.2: "has to move the pen back to a previous position"). A point gone back to three times
+    // without success is given up.
+    if (s.mode == Mode::Manual && !handPaused && !ms.frozen) {
+      const bool atEnd = t > op->pathEndTime() + reaction;
+      const bool settled = blocked ? (suspendedUntilFree && atEnd) : t - freeSince >= reaction;
+      if (settled && (open + 2 < handIndex || atEnd)) {
+        if (returnsTo[size_t(open)] >= 3) {
+          giveUp(open);
+        } else {
+          ++returnsTo[size_t(open)];
+          ++st.returns;
+          returning = true;
+          returnTo = open;
+          blockedSince = -1;
+          answerAt = -1;
+          post(ServoCommand::Kind::User, kModePause);
+          std::vector<Vec3> back{op->intended()};
+          for (int32_t k = std::min(handIndex, int32_t(n) - 1); k >= open; --k) back.push_back(flat.cl[size_t(k)]);
+          op->setPath(std::move(back), s.leadSpeed_mm_s, t);
         }
       }
     }

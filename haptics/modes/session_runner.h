@@ -23,6 +23,31 @@
 // ghost tool (the solver's answer, hc::bestFreeAxis or the batch solve) after a reaction delay,
 // turn the pen toward it with an error that halves on every retry, and skip a point after
 // giveUp_s. Everything random comes from `seed`.
+//
+// The snap-vs-manual comparison (seed 000 §5.2, `hapticam bench modes`) is made fair by giving
+// both hand modes the same things: the same arm (OperatorParams, seed), the same oracle (the
+// batch solver's ghost at the CL point, then bestFreeAxis at the held pose), the same give-up
+// time per point, the same time budget, the same "done" rule (a record free by the exact query
+// whose nearest CL point lies within the CL step) and the same end (every CL point done or given
+// up). What differs is only what the modes do: snap leads the pen point to point and holds it
+// there; in manual the hand traces the route itself, goes on while the freeze holds the tool (the
+// seed: "tries to keep the pen moving on"), the tool follows it when turned clear, and the hand
+// has to go back for the CL points it passed without a record ("has to move the pen back").
+//
+// Operator parameters and where they come from (units mm, s):
+//   reactionDelay_s 0.2   simple visual reaction time, ~0.2 s (the textbook figure for a
+//                         practised subject; used for seeing red, deciding to go back, landing)
+//   bandwidth_hz 3        voluntary hand motion lies below ~2-5 Hz (the band the tremor
+//                         filtering literature separates from the 8-12 Hz tremor)
+//   tremor 0.2 mm RMS/axis at 8-12 Hz: a hand-held instrument shows 15-254 um RMS per axis
+//                         (Riviere group, PMC3032442, Fig. 4); 0.2 is within that range
+//   traceSpeed_mm_s 3     manual tracing along a path held within about the CL step: by the
+//                         steering law (Accot & Zhai 1997) speed ~ W / b with W ~ 0.5-1 mm and
+//                         b ~ 0.1-0.2 s, i.e. 2.5-10 mm/s; 3 is at the slow end, so the bench
+//                         reports 6 and 10 mm/s as well (--trace-speed)
+//   leadSpeed_mm_s 20     a move the snap force leads, and the hand's return move: no aiming
+//   turnRate_deg_s 45, oracleDelay_s 0.3, oracleErrorDeg 1.5 (halved per retry), giveUp_s 6:
+//                         assumed, and the same for both modes
 #include "haptics/modes/manual_mode.h"
 #include "haptics/modes/snap_mode.h"
 #include "haptics/modes/verify_mode.h"
