@@ -419,9 +419,13 @@ SessionResult runSession(const SessionSetup& s) {
         blockedSince = -1;
       }
     } else {
-      blockedSince = -1;
-      answerAt = -1;
       if (freeSince < 0) freeSince = t;
+      // Free only for a moment (the pose flickers between free and red): the search and its
+      // give-up clock go on; free for a reaction time, they end.
+      if (t - freeSince >= reaction) {
+        blockedSince = -1;
+        answerAt = -1;
+      }
       if (s.mode == Mode::Manual && handPaused && t - freeSince >= reaction) {
         // Go on along the route from the point after the last one recorded.
         traceFrom(ms.index + 1);
