@@ -89,6 +89,7 @@ int runBenchGui(Args& a) {
   Phase idle{"idle (camera turning, marking)", {}}, job{"strategy job on a worker", {}}, prep{"session solver on a worker", {}},
       sess{"snap session on the servo loop", {}};
   double sessionStart = -1;
+  double worstGuiMs = 0, worstGuiAt_s = 0; // the session's slowest GUI-thread frame, and when
   hc::ServoStats servo;
   size_t recorded = 0;
   std::string failure;
@@ -163,6 +164,10 @@ int runBenchGui(Args& a) {
       break;
     case Step::Session:
       sess.t.push_back(w.lastTiming);
+      if (w.lastTiming.guiMs > worstGuiMs) {
+        worstGuiMs = w.lastTiming.guiMs;
+        worstGuiAt_s = w.elapsed_s() - sessionStart;
+      }
       if (w.elapsed_s() - sessionStart >= servoSeconds || w.session.state() == hc::views::SessionLink::State::Stopped) {
         servo = w.session.servoStats();
         w.session.stop();
@@ -203,6 +208,8 @@ int runBenchGui(Args& a) {
       j["servo_overruns"] = servo.overruns;
       j["servo_watchdog_trips"] = servo.watchdogTrips;
       j["postures_recorded"] = recorded;
+      j["session_gui_ms_worst"] = worstGuiMs;
+      j["session_gui_ms_worst_at_s"] = worstGuiAt_s;
     }
     std::cout << j.dump(2) << "\n";
   } else {
@@ -217,6 +224,7 @@ int runBenchGui(Args& a) {
       std::printf("    period error p50 %.3f / p99 %.3f / p99.9 %.3f / max %.3f ms; tick compute p99 %.3f / max %.3f ms\n",
                   servo.periodErrorQuantile_ms(0.5), servo.periodErrorQuantile_ms(0.99), servo.periodErrorQuantile_ms(0.999),
                   servo.maxPeriodError_ms, servo.computeQuantile_ms(0.99), servo.maxCompute_ms);
+      std::printf("    slowest GUI-thread frame of the session: %.3f ms at %.2f s after its start\n", worstGuiMs, worstGuiAt_s);
       std::printf("    %llu overruns, %llu watchdog trips, %zu postures recorded\n", static_cast<unsigned long long>(servo.overruns),
                   static_cast<unsigned long long>(servo.watchdogTrips), recorded);
     }
