@@ -264,20 +264,31 @@ void Workbench::readProject(ProjectRead need) {
   const uint64_t gen = ++m_readGeneration;
   const std::string path = project->path();
   jobs.start("read project", [this, path, need, gen](JobContext& ctx) -> JobRunner::Apply {
-    OpenOptions oo;
-    oo.readOnly = true;
-    oo.integrityCheck = false; // checked when the document was opened
-    Project q = Project::open(path, oo);
     auto got = std::make_shared<ProjectPayload>();
-    if (need.part && need.partId) {
-      got->partRecord = q.part(need.partId);
-      got->mesh = q.loadMesh(need.partId);
+    try {
+      OpenOptions oo;
+      oo.readOnly = true;
+      oo.integrityCheck = false; // checked when the document was opened
+      Project q = Project::open(path, oo);
+      if (need.part && need.partId) {
+        got->partRecord = q.part(need.partId);
+        got->mesh = q.loadMesh(need.partId);
+      }
+      ctx.progress(0.5);
+      if (need.fixtures)
+        for (ProjectId id : need.fixtureIds) got->fixtures.push_back(q.loadMesh(id));
+      if (need.path && need.strategyId) got->path = q.loadClPath(need.strategyId);
+      if (need.postures && need.sessionId) got->postures = q.loadPostures(need.sessionId);
+    } catch (const std::exception& e) {
+      // A read overtaken by a newer command (its rows gone meanwhile) is no error: the newer
+      // read brings the state. Only the newest read reports.
+      const std::string msg = e.what();
+      return [this, gen, msg, path] {
+        if (gen != m_readGeneration) return;
+        m_readPending = false;
+        log(LogLevel::Error, "read project: " + path + ": " + msg);
+      };
     }
-    ctx.progress(0.5);
-    if (need.fixtures)
-      for (ProjectId id : need.fixtureIds) got->fixtures.push_back(q.loadMesh(id));
-    if (need.path && need.strategyId) got->path = q.loadClPath(need.strategyId);
-    if (need.postures && need.sessionId) got->postures = q.loadPostures(need.sessionId);
     return [this, need, gen, got] {
       if (gen != m_readGeneration) return; // superseded by a newer read
       m_readPending = false;
