@@ -647,6 +647,7 @@ bool Workbench::startSession() {
       std::string why;
       const double planMs = plan.planMs;
       const Mode mode = plan.mode;
+      const auto l0 = Clock::now();
       if (!session.launch(std::move(plan), &why)) {
         log(LogLevel::Warning, "session: " + why);
         return;
@@ -655,7 +656,8 @@ bool Workbench::startSession() {
       ++scene.posturesRevision;
       scene.selectedPosture = -1;
       char buf[160];
-      std::snprintf(buf, sizeof buf, "%s session started (prepared in %.0f ms off the GUI thread)", modes::modeLabel(mode), planMs);
+      std::snprintf(buf, sizeof buf, "%s session started (prepared in %.0f ms off the GUI thread, launched in %.1f ms)",
+                    modes::modeLabel(mode), planMs, msSince(l0));
       log(LogLevel::Info, buf);
     };
   });
@@ -674,7 +676,9 @@ void Workbench::pushSessionPosture(const Posture& p) {
     in.strategyId = current.strategy;
     in.state = SessionState::Recording;
     try {
+      const auto r0 = Clock::now();
       m_recorder = project->startRecording(in);
+      log(LogLevel::Info, "recording into the project (opened in " + std::to_string(msSince(r0)) + " ms)");
     } catch (const std::exception& e) {
       log(LogLevel::Error, std::string("record session: ") + e.what());
       return;
