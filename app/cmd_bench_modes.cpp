@@ -120,8 +120,10 @@ int runBenchModes(Args& a) {
   } else {
     std::printf("medians over %ld seeds, %zu CL points: snap %.1f jumps, %.3f s/CL; manual %.1f jumps, %.3f s/CL\n",
                 seeds, base.path.pointCount(), js, ts, jm, tm);
-    std::printf("manual / snap: jumps %s, time per CL point %.2fx\n",
-                js > 0 ? (std::to_string(jm / js) + "x").c_str() : "(snap has none)", ts > 0 ? tm / ts : 0.0);
+    char jr[64];
+    if (js > 0) std::snprintf(jr, sizeof jr, "%.2fx", jm / js);
+    else std::snprintf(jr, sizeof jr, "(snap has none; manual %.1f)", jm);
+    std::printf("manual / snap: jumps %s, time per CL point %.2fx\n", jr, ts > 0 ? tm / ts : 0.0);
   }
   return 0;
 }
