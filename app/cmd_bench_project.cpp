@@ -1,8 +1,9 @@
 // hapticam bench project [--postures N] [--triangles N] [--reps R] [--dir D] [--json]: the project
 // file's speed. Inserting N recorded postures (one addSession transaction, and streamed through
 // the PostureRecorder as the servo loop would), and opening a project that holds an N-triangle
-// part until its mesh is ready for queries (open + integrity check + mesh load; the k-DOP build
-// of PartModel is timed apart).
+// part until its mesh is ready for queries (open + integrity check + mesh load + the k-DOP trees
+// from the file's tree cache, which the first open builds and stores; a fresh build is timed
+// apart).
 #include "app/command.h"
 #include "model/collision/part_model.h"
 #include "model/core/error.h"
@@ -142,20 +143,34 @@ int runBenchProject(Args& a) {
     partId = p.addPart(in);
     addPartMs = msSince(t0);
   }
+  // The first open finds no stored trees: it builds them and stores them in the file.
+  double firstOpenMs = 0;
+  std::string firstNote;
+  {
+    auto t0 = Clock::now();
+    hc::Project p = hc::Project::open(partPath);
+    auto model = p.loadPartModel(partId, {}, &firstNote);
+    firstOpenMs = msSince(t0);
+  }
   const int64_t partFileBytes = int64_t(fs::file_size(partPath));
   std::vector<double> openMs, loadMs, readyMs, treeMs;
+  std::string note;
   for (long r = 0; r < reps; ++r) {
     auto t0 = Clock::now();
     hc::Project p = hc::Project::open(partPath);
     openMs.push_back(msSince(t0));
     auto t1 = Clock::now();
-    hc::TriMesh m = p.loadMesh(partId);
+    auto model = p.loadPartModel(partId, {}, &note);
     loadMs.push_back(msSince(t1));
     readyMs.push_back(msSince(t0));
-    if (m.triangles.size() != tris) throw std::runtime_error("mesh triangle count mismatch");
-    auto t2 = Clock::now();
-    auto model = hc::PartModel::build(std::move(m));
-    treeMs.push_back(msSince(t2));
+    if (model->mesh().triangles.size() != tris) throw std::runtime_error("mesh triangle count mismatch");
+    if (note != "trees loaded") throw std::runtime_error("stored trees not used: " + note);
+    if (r == 0) { // the build that the stored trees save, once
+      hc::TriMesh m = p.loadMesh(partId);
+      auto t2 = Clock::now();
+      auto built = hc::PartModel::build(std::move(m));
+      treeMs.push_back(msSince(t2));
+    }
   }
   removeProject(partPath);
 
@@ -177,7 +192,9 @@ int runBenchProject(Args& a) {
     j["add_part_ms"] = addPartMs;
     j["part_file_bytes"] = partFileBytes;
     j["open_ms"] = median(openMs);
-    j["load_mesh_ms"] = median(loadMs);
+    j["first_open_ms"] = firstOpenMs;
+    j["first_open_note"] = firstNote;
+    j["load_part_model_ms"] = median(loadMs);
     j["open_ready_ms"] = ready;
     j["open_ready_ms_all"] = readyMs;
     j["part_model_build_ms"] = median(treeMs);
@@ -199,11 +216,12 @@ int runBenchProject(Args& a) {
               double(fileBytes) / 1e6, median(reopenMs));
   std::printf("  add a %zu-triangle part            %8.1f ms  (%.1f MB file)\n", tris, addPartMs,
               double(partFileBytes) / 1e6);
-  std::printf("  open it (integrity check)           %8.1f ms\n", median(openMs));
-  std::printf("  load its mesh                       %8.1f ms\n", median(loadMs));
-  std::printf("  open + mesh ready                   %8.1f ms  (target < 500 ms) %s\n", ready,
+  std::printf("  first open (%s) %8.1f ms\n", firstNote.c_str(), firstOpenMs);
+  std::printf("  open it (integrity check, %.1f MB)  %8.1f ms\n", double(partFileBytes) / 1e6, median(openMs));
+  std::printf("  load mesh + stored trees            %8.1f ms\n", median(loadMs));
+  std::printf("  open + mesh and trees ready         %8.1f ms  (target < 500 ms) %s\n", ready,
               ready < 500 ? "ok" : "MISSED");
-  std::printf("  k-DOP trees (PartModel::build)      %8.1f ms  (not stored in the file)\n", median(treeMs));
+  std::printf("  k-DOP trees built instead (PartModel::build) %8.1f ms\n", median(treeMs));
   return 0;
 }
 
@@ -212,8 +230,8 @@ const hc::app::CommandRegistrar s_reg{{
     "bench project [--postures N] [--triangles N] [--reps R] [--dir D] [--json]\n"
     "  Inserts N postures (default 1000000) into a fresh project as one command and streams N\n"
     "  through the posture recorder; stores an N-triangle generated part (default 1000000) and\n"
-    "  times opening the project until the mesh is loaded (integrity check included) and the\n"
-    "  PartModel build apart. Medians of R runs (default 5); files go to D (default the temp\n"
+    "  times opening the project until the mesh and its stored k-DOP trees are ready (integrity\n"
+    "  check included; the first open builds and stores the trees) and a fresh PartModel build apart. Medians of R runs (default 5); files go to D (default the temp\n"
     "  folder) and are removed.",
     runBenchProject}};
 

@@ -2,6 +2,7 @@
 #include "projects/posture_recorder.h"
 #include "projects/posture_codec.h"
 #include "projects/project_impl.h"
+#include "projects/tree_codec.h"
 #include "projects/schema.h"
 #include <nlohmann/json.hpp>
 #include <sqlite3.h>
@@ -343,6 +344,7 @@ void Project::Impl::collectGarbage() {
     return cond;
   };
   db->exec("DELETE FROM meshes WHERE 1" + refs({{"parts", "mesh_id"}}));
+  db->exec("DELETE FROM part_trees WHERE mesh_id NOT IN (SELECT id FROM meshes)");
   db->exec("DELETE FROM clpaths WHERE 1" + refs({{"strategies", "clpath_id"}}));
   db->exec("DELETE FROM posture_sets WHERE 1" +
            refs({{"sessions", "posture_set_id"}, {"toolpaths", "posture_set_id"}}));
@@ -759,6 +761,84 @@ TriMesh Project::loadMesh(ProjectId partId) {
     if (t[0] >= nv || t[1] >= nv || t[2] >= nv)
       throw CorruptProjectError(m_impl->path, meshBlobError("triangle index out of range"));
   return mesh;
+}
+
+namespace {
+
+int64_t partMeshId(SqlDb& db, const std::string& path, ProjectId partId) {
+  SqlStmt s(&db, "SELECT mesh_id FROM parts WHERE id = ?");
+  s.bind(1, partId);
+  if (!s.step()) throw ProjectRequestError(path, "no part with id " + std::to_string(partId));
+  return s.int64(0);
+}
+
+void writeTrees(SqlDb& db, int64_t meshId, const std::string& hash, const PartModel& model) {
+  const std::vector<unsigned char> blob = encodeTrees(model.exportTrees());
+  db.exec("BEGIN IMMEDIATE");
+  try {
+    SqlStmt s(&db, "INSERT INTO part_trees(mesh_id, mesh_hash, k, built, data) VALUES (?, ?, ?, ?, ?) "
+                   "ON CONFLICT(mesh_id) DO UPDATE SET mesh_hash = excluded.mesh_hash, k = excluded.k, "
+                   "built = excluded.built, data = excluded.data");
+    s.bind(1, meshId).bind(2, hash).bind(3, static_cast<int64_t>(model.triangleTree().k())).bind(4, nowIso());
+    s.bindBlob(5, blob.data(), blob.size());
+    s.run();
+    db.exec("COMMIT");
+  } catch (...) {
+    db.exec("ROLLBACK");
+    throw;
+  }
+}
+
+} // namespace
+
+void Project::storePartTrees(ProjectId partId, const PartModel& model) {
+  m_impl->requireWritable();
+  if (m_impl->depth > 0) throw ProjectRequestError(m_impl->path, "part trees cannot be stored inside a command");
+  const int64_t meshId = partMeshId(*m_impl->db, m_impl->path, partId);
+  const std::string hash = meshContentHash(loadMesh(partId));
+  if (hash != meshContentHash(model.mesh()))
+    throw ProjectRequestError(m_impl->path, "the model's mesh is not part " + std::to_string(partId) + "'s mesh");
+  writeTrees(*m_impl->db, meshId, hash, model);
+}
+
+PartModelPtr Project::loadPartModel(ProjectId partId, const PartModelOptions& options, std::string* note) {
+  const int64_t meshId = partMeshId(*m_impl->db, m_impl->path, partId);
+  TriMesh mesh = loadMesh(partId);
+  const std::string hash = meshContentHash(mesh);
+  std::string why;
+  {
+    SqlStmt s(m_impl->db.get(), "SELECT mesh_hash, k, data FROM part_trees WHERE mesh_id = ?");
+    s.bind(1, meshId);
+    if (!s.step()) {
+      why = "trees missing";
+    } else if (s.text(0) != hash) {
+      why = "trees stale (built from another mesh)";
+    } else if (s.int64(1) != options.k) {
+      why = "trees stale (k = " + std::to_string(s.int64(1)) + ", wanted " + std::to_string(options.k) + ")";
+    } else {
+      try {
+        PartModelTrees trees = decodeTrees(s.blob(2), s.bytes(2), m_impl->path);
+        if (options.buildPointTree && trees.points.nodes.empty())
+          why = "trees stale (no point tree)";
+        else {
+          PartModelPtr model = PartModel::fromTrees(std::move(mesh), std::move(trees), m_impl->path);
+          if (note) *note = "trees loaded";
+          return model;
+        }
+      } catch (const InputError& e) {
+        why = "trees invalid (" + e.problem() + ")";
+        mesh = loadMesh(partId); // fromTrees may have taken it
+      }
+    }
+  }
+  PartModelPtr model = PartModel::build(std::move(mesh), options);
+  bool stored = false;
+  if (!m_impl->readOnly && m_impl->depth == 0) {
+    writeTrees(*m_impl->db, meshId, hash, *model);
+    stored = true;
+  }
+  if (note) *note = why + (stored ? ": rebuilt and stored" : ": rebuilt");
+  return model;
 }
 
 // ---- tools and holders ----

@@ -17,6 +17,7 @@
 // called from the servo thread.
 //
 // Ids are SQLite row ids, >= 1; 0 means "none" in every *Id field below.
+#include "model/collision/part_model.h"
 #include "model/collision/tool.h"
 #include "model/core/posture.h"
 #include "model/geom/tri_mesh.h"
@@ -36,8 +37,9 @@ class PostureRecorder;
 
 // Schema versions: 1 = first release, 2 = holders, session parents, tool path passes;
 // 3 = a session's parent is no longer a foreign key, so split/merge can delete it;
-// 4 = current (postures stored in chunks of fixed-size records, projects/posture_codec.h).
-constexpr int kProjectSchemaVersion = 4;
+// 4 = postures stored in chunks of fixed-size records (projects/posture_codec.h);
+// 5 = current (part_trees: a cache of each mesh's k-DOP trees, projects/tree_codec.h).
+constexpr int kProjectSchemaVersion = 5;
 
 struct OpenOptions {
   bool readOnly = false;           // never write; undo/redo and edits throw ProjectRequestError
@@ -208,6 +210,15 @@ public:
   std::vector<PartRecord> parts(bool fixtures = false);  // parts, or fixtures
   PartRecord part(ProjectId id);
   TriMesh loadMesh(ProjectId partId);                    // the stored mesh, exactly as added
+  // The part ready for queries: its mesh with the k-DOP trees from the file's tree cache when
+  // they are there, built from this mesh (content hash), of options.k and valid; otherwise the
+  // trees are built, and stored unless the project is read-only (a cache write: no undo step).
+  // note (if given) receives what happened: "trees loaded", or "trees missing|stale|invalid
+  // (why): rebuilt[ and stored]".
+  PartModelPtr loadPartModel(ProjectId partId, const PartModelOptions& options = {}, std::string* note = nullptr);
+  // Stores model's trees as the cache of the part's mesh (model must be built from loadMesh's
+  // mesh: checked by hash). No undo step; refused when read-only.
+  void storePartTrees(ProjectId partId, const PartModel& model);
 
   ProjectId addTool(const std::string& name, const std::string& spec); // [add tool 'N']
   void editTool(ProjectId id, const std::string& name, const std::string& spec); // [edit tool]

@@ -198,6 +198,19 @@ CREATE TABLE posture_chunks (
 CREATE UNIQUE INDEX posture_chunks_seq ON posture_chunks(set_id, first_seq);
 )SQL";
 
+// Version 5: a cache of each mesh's k-DOP trees (projects/tree_codec.h), so that opening a big
+// part needs no tree build. Not part of the document: never logged for undo, not in dump(),
+// rebuilt when missing, stale (mesh_hash differs from the mesh's) or invalid.
+const char* kSchemaV5 = R"SQL(
+CREATE TABLE part_trees (
+  mesh_id INTEGER PRIMARY KEY REFERENCES meshes(id) ON DELETE CASCADE,
+  mesh_hash TEXT NOT NULL,                 -- meshContentHash of the mesh the trees were built from
+  k INTEGER NOT NULL,
+  built TEXT NOT NULL,
+  data BLOB NOT NULL                       -- encodeTrees (projects/tree_codec.h)
+);
+)SQL";
+
 void convertPostureRows(SqlDb& db) {
   SqlStmt s(&db, "SELECT set_id, seq, t, px, py, pz, ax, ay, az, mode, flags, cl_index, fx, fy, fz "
                  "FROM postures ORDER BY set_id, seq");
@@ -239,7 +252,7 @@ void convertPostureRows(SqlDb& db) {
 const std::vector<SchemaMigration>& schemaMigrations() {
   static const std::vector<SchemaMigration> steps = {
       {1, kSchemaV1, nullptr}, {2, kSchemaV2, nullptr}, {3, kSchemaV3, nullptr},
-      {4, kSchemaV4, convertPostureRows}};
+      {4, kSchemaV4, convertPostureRows}, {5, kSchemaV5, nullptr}};
   return steps;
 }
 

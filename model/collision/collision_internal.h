@@ -19,6 +19,11 @@ void makeCtx(FrustumCtx& c, const geom::Frustum& f, int k);
 // Lower bound of the frustum's sdf over every point in node n (a valid prune test).
 double nodeLowerBound(const KdopTree& tree, uint32_t n, const FrustumCtx& c);
 
+// A finer node bound (computed only when the cheap one is below limit): the sdf's gradient
+// plane at the box centre (convexity), lowered by the node's extent along the gradient from its
+// box and its normal slab (triangle trees).
+double nodeBound(const KdopTree& tree, uint32_t n, const FrustumCtx& c, double limit);
+
 // Lower bound of the frustum's sdf over the triangle (box, sphere and axial slab tests; cheap).
 double triangleLowerBound(const FrustumCtx& c, const Vec3& v0, const Vec3& v1, const Vec3& v2);
 // A tighter lower bound: the distance to the enclosing cylinder of radius rmax, from the

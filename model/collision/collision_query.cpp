@@ -186,9 +186,9 @@ inline double triangleBound(const TriMesh& mesh, const FrustumCtx& c, uint32_t t
   return std::max(sep, grad);
 }
 
-// A finer node bound for the best-first search (only when the cheap one is below limit): the
-// sdf's gradient plane at the box centre, lowered by the box's extent along the gradient.
-inline double nodeBound(const KdopTree& tree, uint32_t n, const FrustumCtx& c, double limit) {
+} // namespace
+
+double nodeBound(const KdopTree& tree, uint32_t n, const FrustumCtx& c, double limit) {
   const double lb = nodeLowerBound(tree, n, c);
   if (!(lb < limit)) return lb;
   const float* s = tree.slabs(n);
@@ -213,6 +213,8 @@ inline double nodeBound(const KdopTree& tree, uint32_t n, const FrustumCtx& c, d
   }
   return best;
 }
+
+namespace {
 
 // Depth-first search of the subtree under root (nearer child first); the boolean query, and
 // the fallback of the best-first search when its heap is full.

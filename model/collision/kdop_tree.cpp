@@ -217,8 +217,13 @@ void KdopTree::buildNormalSlabs(const std::vector<Vec3>& vertices, const std::ve
     areaNormal[ni] = sum;
     const double sn = sum.norm();
     const Vec3 unit = sn > 0 && std::isfinite(sn) ? Vec3(sum / sn) : Vec3(0, 0, 1);
-    for (int i = 0; i < 3; ++i) out[i] = float(unit[i]);
-    const Vec3 n(out[0], out[1], out[2]); // the stored direction, exactly
+    for (int i = 0; i < 3; ++i) out[i] = static_cast<float>(unit[i]);
+  }
+  // Second pass, from the stored (float) directions: the slab must hold for them exactly.
+  for (size_t ni = nn; ni-- > 0;) {
+    const Node& nd = m_nodes[ni];
+    float* out = &m_normalSlabs[ni * kNormalSlab];
+    const Vec3 n = Vec3(out[0], out[1], out[2]);
     double lo = kInf, hi = -kInf;
     if (nd.count != 0) {
       for (uint32_t j = nd.first; j < nd.first + nd.count; ++j)
@@ -258,6 +263,86 @@ void KdopTree::buildNormalSlabs(const std::vector<Vec3>& vertices, const std::ve
     out[3] = slabLo(lo);
     out[4] = slabHi(hi);
   }
+}
+
+KdopTree::Data KdopTree::exportData() const {
+  Data d;
+  d.k = m_k;
+  d.nodes.resize(2 * m_nodes.size());
+  for (size_t i = 0; i < m_nodes.size(); ++i) {
+    d.nodes[2 * i] = m_nodes[i].first;
+    d.nodes[2 * i + 1] = m_nodes[i].count;
+  }
+  d.slabs = m_slabs;
+  d.prims = m_prims;
+  d.normalSlabs = m_normalSlabs;
+  return d;
+}
+
+KdopTree KdopTree::fromData(Data data, size_t primitiveCount, bool triangles, const std::string& what) {
+  auto fail = [&](const std::string& problem) { throw InputError(what, problem); };
+  if (data.version != Data::kVersion)
+    fail("tree format version " + std::to_string(data.version) + ", expected " + std::to_string(Data::kVersion));
+  if (data.k != 6 && data.k != 14 && data.k != 18 && data.k != 26) fail("k = " + std::to_string(data.k));
+  KdopTree t;
+  t.m_k = data.k;
+  if (data.nodes.size() % 2 != 0) fail("odd node array");
+  const size_t nn = data.nodes.size() / 2;
+  if (primitiveCount == 0) {
+    if (nn != 0 || !data.slabs.empty() || !data.prims.empty() || !data.normalSlabs.empty())
+      fail("arrays for an empty tree");
+    return t;
+  }
+  if (nn == 0) fail("no nodes for " + std::to_string(primitiveCount) + " primitives");
+  if (nn >= (size_t(1) << 31)) fail("too many nodes");
+  if (data.slabs.size() != nn * size_t(data.k))
+    fail(std::to_string(data.slabs.size()) + " slab values for " + std::to_string(nn) + " nodes");
+  if (data.prims.size() != primitiveCount)
+    fail(std::to_string(data.prims.size()) + " primitive indices for " + std::to_string(primitiveCount) + " primitives");
+  if (data.normalSlabs.size() != (triangles ? nn * size_t(kNormalSlab) : 0))
+    fail(std::to_string(data.normalSlabs.size()) + " normal-slab values for " + std::to_string(nn) + " nodes");
+  for (size_t i = 0; i < data.slabs.size(); i += 2)
+    if (!std::isfinite(data.slabs[i]) || !std::isfinite(data.slabs[i + 1]) || !(data.slabs[i] <= data.slabs[i + 1]))
+      fail("node " + std::to_string(i / size_t(data.k)) + " has a non-finite or empty slab");
+  for (size_t i = 0; i < data.normalSlabs.size(); i += kNormalSlab) {
+    const float* v = &data.normalSlabs[i];
+    for (int j = 0; j < kNormalSlab; ++j)
+      if (!std::isfinite(v[j])) fail("node " + std::to_string(i / kNormalSlab) + " has a non-finite normal slab");
+    if (!(v[3] <= v[4]) || !(double(v[0]) * v[0] + double(v[1]) * v[1] + double(v[2]) * v[2] > 0.25))
+      fail("node " + std::to_string(i / kNormalSlab) + " has an invalid normal slab");
+  }
+  std::vector<uint8_t> seen(primitiveCount, 0);
+  for (uint32_t p : data.prims) {
+    if (p >= primitiveCount) fail("primitive index " + std::to_string(p) + " out of range");
+    if (seen[p]) fail("primitive " + std::to_string(p) + " listed twice");
+    seen[p] = 1;
+  }
+  // Node links: children after their parent, each non-root node reached exactly once.
+  std::vector<uint8_t> depth(nn, 0);
+  depth[0] = 1;
+  int maxDepth = 1;
+  for (size_t i = 0; i < nn; ++i) {
+    if (depth[i] == 0) fail("node " + std::to_string(i) + " is not reached from the root");
+    const uint32_t first = data.nodes[2 * i], count = data.nodes[2 * i + 1];
+    if (count == 0) {
+      if (first <= i || size_t(first) + 1 >= nn) fail("node " + std::to_string(i) + " has children out of range");
+      for (uint32_t c = first; c <= first + 1; ++c) {
+        if (depth[c] != 0) fail("node " + std::to_string(c) + " has two parents");
+        if (depth[i] >= 119) fail("tree deeper than 119 levels");
+        depth[c] = uint8_t(depth[i] + 1);
+        maxDepth = std::max(maxDepth, int(depth[c]));
+      }
+    } else if (count > 64 || size_t(first) + count > primitiveCount) {
+      fail("leaf " + std::to_string(i) + " has a primitive range out of bounds");
+    }
+  }
+  t.m_depth = maxDepth;
+  t.m_nodes.resize(nn);
+  for (size_t i = 0; i < nn; ++i) t.m_nodes[i] = Node{data.nodes[2 * i], data.nodes[2 * i + 1]};
+  t.m_slabs = std::move(data.slabs);
+  t.m_prims = std::move(data.prims);
+  t.m_normalSlabs = std::move(data.normalSlabs);
+  return t;
 }
 
 } // namespace hc

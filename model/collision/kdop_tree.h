@@ -5,6 +5,7 @@
 #include "model/core/types.h"
 #include <algorithm>
 #include <array>
+#include <string>
 #include <vector>
 
 namespace hc {
@@ -16,7 +17,25 @@ public:
     uint32_t count = 0; // leaf: number of primitives; inner: 0 (right child = left + 1)
   };
 
+  // The tree as plain arrays (a cache of a build; see fromData). version names the layout and
+  // build rules: data of another version is rejected, so a reader rebuilds.
+  struct Data {
+    static constexpr uint32_t kVersion = 1;
+    uint32_t version = kVersion;
+    int32_t k = 26;
+    std::vector<uint32_t> nodes;      // (first, count) per node
+    std::vector<float> slabs;         // k per node
+    std::vector<uint32_t> prims;      // primitive indices, one per primitive
+    std::vector<float> normalSlabs;   // kNormalSlab per node (triangle trees), else empty
+  };
+
   KdopTree() = default;
+  Data exportData() const;
+  // Rebuilds a tree from exported arrays without recomputation, after checking them: version,
+  // k, array sizes, node links (children after their parent, each node reached once, depth under
+  // 120), leaf ranges, primitive indices (a permutation of 0..primitiveCount-1), finite slabs
+  // with min <= max. Throws InputError(what, problem) on the first failure.
+  static KdopTree fromData(Data data, size_t primitiveCount, bool triangles, const std::string& what);
   // Builds over points (one primitive per point).
   void buildPoints(const std::vector<Vec3>& points, int k = 26);
   // Builds over triangles (primitive i = corners 3i, 3i+1, 3i+2 of a vertex/index pair).

@@ -11,9 +11,31 @@ std::shared_ptr<const PartModel> PartModel::build(TriMesh mesh, const PartModelO
   return std::make_shared<const PartModel>(std::move(mesh), options);
 }
 
-PartModel::PartModel(TriMesh mesh, const PartModelOptions& options) : m_mesh(std::move(mesh)) {
+std::shared_ptr<const PartModel> PartModel::fromTrees(TriMesh mesh, PartModelTrees trees, const std::string& what) {
+  return std::make_shared<const PartModel>(std::move(mesh), std::move(trees), what);
+}
+
+PartModelTrees PartModel::exportTrees() const {
+  PartModelTrees t;
+  t.triangles = m_triangleTree.exportData();
+  t.points = m_pointTree.exportData();
+  if (m_pointTree.empty()) t.points.k = m_triangleTree.k();
+  return t;
+}
+
+PartModel::PartModel(TriMesh mesh, PartModelTrees trees, const std::string& what) : m_mesh(std::move(mesh)) {
+  if (trees.version != PartModelTrees::kVersion)
+    throw InputError(what, "trees format version " + std::to_string(trees.version) + ", expected " +
+                               std::to_string(PartModelTrees::kVersion));
+  checkMeshAndDerive();
+  m_triangleTree = KdopTree::fromData(std::move(trees.triangles), m_mesh.triangles.size(), true, what + " (triangle tree)");
+  if (!trees.points.nodes.empty())
+    m_pointTree = KdopTree::fromData(std::move(trees.points), m_mesh.vertices.size(), false, what + " (point tree)");
+  HC_ASSERT(m_triangleTree.depth() < 120, "k-DOP tree too deep");
+}
+
+void PartModel::checkMeshAndDerive() {
   if (m_mesh.triangles.empty()) throw InputError("part", "empty mesh (no triangles)");
-  KdopTree::directions(options.k); // validates k
   for (size_t i = 0; i < m_mesh.vertices.size(); ++i)
     if (!m_mesh.vertices[i].allFinite())
       throw InputError("part", "vertex " + std::to_string(i) + " has a non-finite coordinate");
@@ -25,6 +47,11 @@ PartModel::PartModel(TriMesh mesh, const PartModelOptions& options) : m_mesh(std
   m_faceNormals = hc::faceNormals(m_mesh);
   m_vertexNormals = hc::vertexNormals(m_mesh);
   m_bounds = boundingBox(m_mesh);
+}
+
+PartModel::PartModel(TriMesh mesh, const PartModelOptions& options) : m_mesh(std::move(mesh)) {
+  KdopTree::directions(options.k); // validates k
+  checkMeshAndDerive();
   if (options.buildPointTree && m_mesh.triangles.size() > 50000) {
     std::thread t([&] { m_pointTree.buildPoints(m_mesh.vertices, options.k); });
     m_triangleTree.buildTriangles(m_mesh.vertices, m_mesh.triangles, options.k);
@@ -84,16 +111,26 @@ ClosestPoint PartModel::closestPoint(const Vec3& q, double maxDistance) const {
     uint32_t node;
     double lb;
   };
+  // Distance from q to node n: at least the k-DOP gap and the distance to its normal slab.
+  auto bound = [&](uint32_t n) {
+    double g = tree.gap(n, ext);
+    if (const float* ns = tree.normalSlab(n)) {
+      const Vec3 m(ns[0], ns[1], ns[2]);
+      const double mq = m.dot(q);
+      g = std::max(g, std::max(double(ns[3]) - mq, mq - double(ns[4])) / m.norm());
+    }
+    return g;
+  };
   Entry stack[kStack];
   int sp = 0;
-  stack[sp++] = Entry{0, tree.gap(0, ext)};
+  stack[sp++] = Entry{0, bound(0)};
   double bestD = maxDistance;
   while (sp > 0) {
     const Entry e = stack[--sp];
     if (e.lb >= bestD) continue;
     const KdopTree::Node& nd = nodes[e.node];
     if (nd.count == 0) {
-      const double la = tree.gap(nd.first, ext), lb = tree.gap(nd.first + 1, ext);
+      const double la = bound(nd.first), lb = bound(nd.first + 1);
       if (la < lb) {
         if (lb < bestD) stack[sp++] = Entry{nd.first + 1, lb};
         if (la < bestD) stack[sp++] = Entry{nd.first, la};

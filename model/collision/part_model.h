@@ -4,6 +4,7 @@
 #include "model/collision/kdop_tree.h"
 #include "model/geom/tri_mesh.h"
 #include <memory>
+#include <string>
 
 namespace hc {
 
@@ -18,9 +19,25 @@ struct ClosestPoint {
   int32_t triangle = -1;
 };
 
+// A built model's k-DOP trees as plain arrays, to store beside the mesh and rebuild from without
+// recomputation (PartModel::fromTrees). version covers this struct's layout.
+struct PartModelTrees {
+  static constexpr uint32_t kVersion = 1;
+  uint32_t version = kVersion;
+  KdopTree::Data triangles;
+  KdopTree::Data points; // empty arrays when the model has no point tree
+};
+
 class PartModel {
 public:
   static std::shared_ptr<const PartModel> build(TriMesh mesh, const PartModelOptions& options = {});
+  // The model from a mesh and trees exported from a model of the same mesh. Checks the mesh as
+  // build() does and the trees as KdopTree::fromData does (InputError naming `what` on the first
+  // problem); it cannot tell trees of another mesh with the same counts, so the caller keys them
+  // by the mesh's content.
+  static std::shared_ptr<const PartModel> fromTrees(TriMesh mesh, PartModelTrees trees,
+                                                    const std::string& what = "part trees");
+  PartModelTrees exportTrees() const;
 
   const TriMesh& mesh() const { return m_mesh; }
   const std::vector<Vec3>& faceNormals() const { return m_faceNormals; }
@@ -37,8 +54,10 @@ public:
   ClosestPoint closestPoint(const Vec3& q, double maxDistance = kInf) const;
 
   PartModel(TriMesh mesh, const PartModelOptions& options); // use build()
+  PartModel(TriMesh mesh, PartModelTrees trees, const std::string& what); // use fromTrees()
 
 private:
+  void checkMeshAndDerive();
   TriMesh m_mesh;
   std::vector<Vec3> m_faceNormals;
   std::vector<Vec3> m_vertexNormals;

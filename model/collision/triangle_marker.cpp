@@ -2,6 +2,7 @@
 #include "model/collision/collision_internal.h"
 #include "model/core/error.h"
 #include <algorithm>
+#include <cmath>
 
 namespace hc {
 
@@ -38,7 +39,7 @@ void visitWithin(const PartModel& part, const Tool& tool, const Vec3& ref, const
   stack[sp++] = 0;
   while (sp > 0) {
     const uint32_t n = stack[--sp];
-    if (detail::nodeLowerBound(tree, n, c) > threshold) continue;
+    if (detail::nodeBound(tree, n, c, std::nextafter(threshold, kInf)) > threshold) continue;
     const float* s = tree.slabs(n);
     const Vec3 centre(0.5 * (double(s[0]) + s[1]), 0.5 * (double(s[2]) + s[3]), 0.5 * (double(s[4]) + s[5]));
     const Vec3 half(0.5 * (double(s[1]) - s[0]), 0.5 * (double(s[3]) - s[2]), 0.5 * (double(s[5]) - s[4]));

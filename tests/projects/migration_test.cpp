@@ -2,6 +2,8 @@
 // keeps its rows and its undo history, and then supports everything of the current version.
 #include "project_test_util.h"
 #include "projects/schema.h"
+#include "projects/sql_db.h"
+#include <algorithm>
 #include <sqlite3.h>
 #include <filesystem>
 
@@ -66,8 +68,14 @@ TEST(ProjectMigration, EveryEarlierVersionUpgrades) {
     SCOPED_TRACE("from version " + std::to_string(v));
     const std::string path = scratchPath("_v" + std::to_string(v));
     fs::remove(path + ".v" + std::to_string(v) + ".bak");
-    createProjectFileAtVersion(path, v);
+    // The version-1 rows need the postures table, which version 4 replaced: files of version 4
+    // and later get them at version 3 and are brought to v by the steps as a release did.
+    createProjectFileAtVersion(path, std::min(v, 3));
     rawSql(path, kVersion1Rows);
+    if (v > 3) {
+      SqlDb db(path, SQLITE_OPEN_READWRITE);
+      migrateSchema(db, 3, v);
+    }
     ASSERT_EQ(rawInt(path, "PRAGMA user_version"), v);
     const std::string original = fileBytes(path);
     {
@@ -123,7 +131,8 @@ TEST(ProjectMigration, EveryEarlierVersionUpgrades) {
     const std::string backup = path + ".v" + std::to_string(v) + ".bak";
     ASSERT_TRUE(fs::exists(backup));
     EXPECT_EQ(rawInt(backup, "PRAGMA user_version"), v);
-    EXPECT_EQ(rawInt(backup, "SELECT count(*) FROM postures"), 3 + 2500);
+    EXPECT_EQ(rawInt(backup, v >= 4 ? "SELECT sum(count) FROM posture_chunks" : "SELECT count(*) FROM postures"),
+              3 + 2500);
     EXPECT_EQ(rawInt(backup, "SELECT count(*) FROM tools"), 2);
     EXPECT_NE(fileBytes(path), original);
     EXPECT_EQ(rawInt(path, "SELECT count(*) FROM sqlite_schema WHERE name = 'postures'"), 0);
