@@ -137,6 +137,9 @@ int runVerify(Args& a) {
     j["min_clearance"] = num(r.minClearance);
     j["max_gouge"] = r.maxGouge;
     j["max_axis_change_deg_per_mm"] = r.maxAxisChangeDegPerMm;
+    j["min_axis_step_mm"] = vo.minAxisStepMm;
+    j["turns_in_place"] = r.pureRotations;
+    j["turn_in_place_max_deg"] = r.maxTurnInPlaceDeg;
     j["samples"] = r.samples;
     j["tip_step_mm"] = vo.check.tipStepMm;
     j["gouge_tol_mm"] = vo.check.gougeTolMm;
@@ -159,8 +162,9 @@ int runVerify(Args& a) {
                 r.samples, vo.check.tipStepMm, ms);
     std::printf("colliding postures %zu, colliding segments %zu; gouging postures %zu, gouging segments %zu (tol %.3g mm)\n",
                 r.collidingPostures, r.collidingSegments, r.gougingPostures, r.gougingSegments, vo.check.gougeTolMm);
-    std::printf("min clearance %.4f mm, max gouge %.4f mm, max axis change %.3f deg/mm\n", r.minClearance, r.maxGouge,
-                r.maxAxisChangeDegPerMm);
+    std::printf("min clearance %.4f mm, max gouge %.4f mm, max axis change %.3f deg/mm (moves >= %.3g mm); "
+                "turns in place %zu (largest %.3f deg)\n",
+                r.minClearance, r.maxGouge, r.maxAxisChangeDegPerMm, vo.minAxisStepMm, r.pureRotations, r.maxTurnInPlaceDeg);
     for (const auto& is : r.issues) {
       if (is.segment)
         std::printf("  segment %zu -> %zu at t=%.3f", is.index + 1, is.index + 2, is.t);

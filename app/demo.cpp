@@ -341,6 +341,8 @@ DemoResult runDemo(const DemoOptions& options) {
     r.minClearance = vr.minClearance;
     r.maxGouge = vr.maxGouge;
     r.maxAxisChangeDegPerMm = vr.maxAxisChangeDegPerMm;
+    r.verifyTurnsInPlace = vr.pureRotations;
+    r.maxTurnInPlaceDeg = vr.maxTurnInPlaceDeg;
     double sumSq = 0, maxDev = 0;
     for (const Posture& p : finalPath.postures) {
       // CL deviation: distance of the reference point to the part minus the cutter radius.
@@ -503,7 +505,8 @@ DemoResult runDemo(const DemoOptions& options) {
      << "| colliding postures / segments | " << r.collidingPostures << " / " << r.collidingSegments << " |\n"
      << "| min clearance | " << fmt(r.minClearance, 4) << " mm |\n"
      << "| max gouge | " << fmt(r.maxGouge, 4) << " mm |\n"
-     << "| max axis change (verify: every move over 1e-6 mm) | " << fmt(r.maxAxisChangeDegPerMm, 3) << " deg/mm |\n"
+     << "| max axis change (verify: moves >= 0.01 mm) | " << fmt(r.maxAxisChangeDegPerMm, 3) << " deg/mm |\n"
+     << "| verify: turns in place (moves < 0.01 mm) | " << r.verifyTurnsInPlace << ", largest " << fmt(r.maxTurnInPlaceDeg, 3) << " deg |\n"
      << "| moves shorter than 0.05 mm (turns in place) | " << r.turnsInPlace << " |\n"
      << "| CL deviation RMS / max | " << fmt(r.clDeviationRms, 4) << " / " << fmt(r.clDeviationMax, 4) << " mm |\n"
      << "| machined part area | " << fmt(100 * r.machinedFraction, 1) << " % |\n"
@@ -559,6 +562,8 @@ std::string demoJson(const DemoResult& r) {
   j["min_clearance"] = r.minClearance;
   j["max_gouge"] = r.maxGouge;
   j["max_axis_change_deg_per_mm"] = r.maxAxisChangeDegPerMm;
+  j["verify_turns_in_place"] = r.verifyTurnsInPlace;
+  j["turn_in_place_max_deg"] = r.maxTurnInPlaceDeg;
   j["cl_rms_mm"] = r.clDeviationRms;
   j["cl_max_mm"] = r.clDeviationMax;
   j["machined_fraction"] = r.machinedFraction;

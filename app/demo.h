@@ -44,6 +44,8 @@ struct DemoResult {
   size_t filteredPostures = 0;
   size_t verifySegments = 0, collidingPostures = 0, collidingSegments = 0;
   double minClearance = 0, maxGouge = 0, maxAxisChangeDegPerMm = 0;
+  size_t verifyTurnsInPlace = 0;  // verify: moves under 0.01 mm whose axis turns
+  double maxTurnInPlaceDeg = 0;
   double clDeviationRms = 0, clDeviationMax = 0; // |distance(ref, part) - r| over the final path
   double machinedFraction = 0;                     // part area touched by the cutter
   size_t gcodeBlocks = 0, gcodeInserted = 0;

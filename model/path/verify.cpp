@@ -43,9 +43,11 @@ std::vector<bool> segmentMask(const ToolPath& path) {
   return seg;
 }
 
-double maxAxisChangeDegPerMm(const ToolPath& path, size_t* segment, size_t* pureRotations) {
+double maxAxisChangeDegPerMm(const ToolPath& path, size_t* segment, size_t* pureRotations, double minStepMm,
+                             double* maxTurnDeg) {
   const std::vector<bool> mask = segmentMask(path);
-  double worst = 0;
+  const double minStep = std::isfinite(minStepMm) && minStepMm > 1e-9 ? minStepMm : 1e-9;
+  double worst = 0, turn = 0;
   size_t at = 0, pure = 0;
   for (size_t i = 0; i < mask.size(); ++i) {
     if (!mask[i]) continue;
@@ -54,8 +56,11 @@ double maxAxisChangeDegPerMm(const ToolPath& path, size_t* segment, size_t* pure
     if ((a.flags | b.flags) & kFlagRapid) continue;
     const double d = (b.position - a.position).norm();
     const double ang = rad2deg(axisAngle(a.axis, b.axis));
-    if (d < 1e-6) {
-      if (ang > 1e-9) ++pure;
+    if (d < minStep) {
+      if (ang > 1e-9) {
+        ++pure;
+        turn = std::max(turn, ang);
+      }
       continue;
     }
     if (ang / d > worst) {
@@ -65,6 +70,7 @@ double maxAxisChangeDegPerMm(const ToolPath& path, size_t* segment, size_t* pure
   }
   if (segment) *segment = at;
   if (pureRotations) *pureRotations = pure;
+  if (maxTurnDeg) *maxTurnDeg = turn;
   return worst;
 }
 
@@ -166,7 +172,8 @@ VerifyReport verifyPath(const CollisionScene& scene, const Tool& tool, const Too
       rep.issues.push_back(is);
     }
   }
-  rep.maxAxisChangeDegPerMm = maxAxisChangeDegPerMm(path, &rep.maxAxisChangeSegment, &rep.pureRotations);
+  rep.maxAxisChangeDegPerMm = maxAxisChangeDegPerMm(path, &rep.maxAxisChangeSegment, &rep.pureRotations,
+                                                     options.minAxisStepMm, &rep.maxTurnInPlaceDeg);
   return rep;
 }
 

@@ -13,6 +13,9 @@ struct VerifyOptions {
   PathCheckOptions check;
   int threads = 0;        // 0 = hardware concurrency
   size_t maxIssues = 100; // issues kept in the report (counts are always complete)
+  // Axis change per mm is taken over moves of at least this length; shorter ones are turns in
+  // place, counted apart with their angle (a 2-degree turn over 1e-5 mm is not 200,000 deg/mm).
+  double minAxisStepMm = 0.01;
 };
 
 // One place where the path collides or gouges.
@@ -37,7 +40,9 @@ struct VerifyReport {
   double maxGouge = 0;         // over postures and samples [mm]
   double maxAxisChangeDegPerMm = 0; // over feed segments: axis angle / reference point travel
   size_t maxAxisChangeSegment = 0;
-  size_t pureRotations = 0;    // segments whose reference point moves < 1e-6 mm (not in the max)
+  size_t pureRotations = 0;    // turns in place: segments whose reference point moves less than
+                               // minAxisStepMm and whose axis turns (not in the max per mm)
+  double maxTurnInPlaceDeg = 0; // the largest of those turns [deg]
   std::vector<PathIssue> issues; // postures first, then segments, in path order (maxIssues)
 
   bool free() const { return collidingPostures + collidingSegments + gougingPostures + gougingSegments == 0; }
@@ -50,8 +55,11 @@ VerifyReport verifyPath(const CollisionScene& scene, const Tool& tool, const Too
                         const VerifyOptions& options = {});
 
 // The largest axis change per mm of reference point travel over the feed segments of a path
-// [deg/mm] (segments shorter than 1e-6 mm are skipped); segment receives its index.
-double maxAxisChangeDegPerMm(const ToolPath& path, size_t* segment = nullptr, size_t* pureRotations = nullptr);
+// [deg/mm]; segments shorter than minStepMm are turns in place, not in the max: pureRotations
+// counts those that turn, maxTurnDeg receives the largest such turn. segment receives the index
+// of the worst segment.
+double maxAxisChangeDegPerMm(const ToolPath& path, size_t* segment = nullptr, size_t* pureRotations = nullptr,
+                             double minStepMm = 0.01, double* maxTurnDeg = nullptr);
 
 // True when posture i + 1 continues posture i's pass (i + 1 is no pass start).
 std::vector<bool> segmentMask(const ToolPath& path);

@@ -96,6 +96,27 @@ TEST(Verify, GougeDepthAndAxisChange) {
   EXPECT_FALSE(r.free());
 }
 
+TEST(Verify, TurnsInPlaceAreCountedApartFromTheRatePerMm) {
+  // 0 -> 1: a 4-degree turn over 0.001 mm (in place: below the 0.01 mm minimum step);
+  // 1 -> 2: 6 degrees over 3 mm (2 deg/mm); 2 -> 3: a 1-degree turn over 0.005 mm.
+  const CollisionScene s = floorScene();
+  ToolPath tp;
+  tp.postures = {at(Vec3(0, 0, 3.0)), at(Vec3(0.001, 0, 3.0), hc::test::tiltAxis(4, 0)),
+                 at(Vec3(3.001, 0, 3.0), hc::test::tiltAxis(10, 0)), at(Vec3(3.006, 0, 3.0), hc::test::tiltAxis(11, 0))};
+  const VerifyReport r = verifyPath(s, ball6(), tp);
+  EXPECT_NEAR(r.maxAxisChangeDegPerMm, 2.0, 1e-6);
+  EXPECT_EQ(r.maxAxisChangeSegment, 1u);
+  EXPECT_EQ(r.pureRotations, 2u);
+  EXPECT_NEAR(r.maxTurnInPlaceDeg, 4.0, 1e-6);
+  // With the minimum step at 1e-6 mm (the old rule) the 4-degree turn reads 4000 deg/mm.
+  size_t seg = 99, pure = 99;
+  double turn = -1;
+  EXPECT_NEAR(maxAxisChangeDegPerMm(tp, &seg, &pure, 1e-6, &turn), 4000.0, 1e-3);
+  EXPECT_EQ(seg, 0u);
+  EXPECT_EQ(pure, 0u);
+  EXPECT_EQ(turn, 0.0);
+}
+
 TEST(Verify, PathFarOutOfScaleIsRefused) {
   // A posture 10 km away (metres read as mm twice over): 2e8 samples at 0.05 mm, refused.
   const CollisionScene s = floorScene();
