@@ -1,5 +1,6 @@
 #include "projects/tree_codec.h"
 #include "model/core/error.h"
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 
@@ -49,8 +50,13 @@ struct Reader {
   template <class T>
   void getArray(std::vector<T>& v, uint64_t count, const char* item) {
     if (count > left / sizeof(T)) throw InputError(what, std::string("tree blob truncated (") + item + ")");
-    v.resize(size_t(count));
-    if (count) std::memcpy(v.data(), p, size_t(count) * sizeof(T));
+    if (reinterpret_cast<uintptr_t>(p) % alignof(T) == 0) { // one pass: no zero fill first
+      const T* first = reinterpret_cast<const T*>(p);
+      v.assign(first, first + size_t(count));
+    } else {
+      v.resize(size_t(count));
+      if (count) std::memcpy(v.data(), p, size_t(count) * sizeof(T));
+    }
     p += size_t(count) * sizeof(T);
     left -= size_t(count) * sizeof(T);
   }

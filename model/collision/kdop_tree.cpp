@@ -103,17 +103,50 @@ void KdopTree::build(std::vector<Vec3>& centroids, int k, SlabOfPrim&& slabOfPri
     return true;
   };
 
-  std::vector<Range> stack;
-  stack.push_back(Range{0, 0, uint32_t(n), 1});
-  while (!stack.empty()) {
-    const Range r = stack.back();
-    stack.pop_back();
-    m_depth = std::max(m_depth, int(r.depth));
-    Range a, b;
-    if (split(r, m_nodes, a, b)) {
-      stack.push_back(b);
-      stack.push_back(a);
+  // Splits every range under r into `nodes` (r.node indexes nodes); returns the depth reached.
+  auto splitAll = [&](Range r0, std::vector<Node>& nodes) {
+    int depth = 0;
+    std::vector<Range> stack;
+    stack.push_back(r0);
+    while (!stack.empty()) {
+      const Range r = stack.back();
+      stack.pop_back();
+      depth = std::max(depth, int(r.depth));
+      Range a, b;
+      if (split(r, nodes, a, b)) {
+        stack.push_back(b);
+        stack.push_back(a);
+      }
     }
+    return depth;
+  };
+  Range left, right;
+  if (n < kParallelBuild || !split(Range{0, 0, uint32_t(n), 1}, m_nodes, left, right)) {
+    m_nodes.resize(1);
+    m_depth = splitAll(Range{0, 0, uint32_t(n), 1}, m_nodes);
+  } else {
+    // The two halves on two threads (disjoint item ranges), each into its own node array with
+    // its root at 0, then laid out after the root pair: [root, left, right, left's, right's].
+    std::vector<Node> na(1), nb(1);
+    na.reserve(2 * ((left.end - left.begin) / kLeafSize + 1));
+    nb.reserve(2 * ((right.end - right.begin) / kLeafSize + 1));
+    int da = 0, db = 0;
+    std::thread t([&] { da = splitAll(Range{0, left.begin, left.end, 2}, na); });
+    db = splitAll(Range{0, right.begin, right.end, 2}, nb);
+    t.join();
+    m_depth = std::max(da, db);
+    const uint32_t offA = 2, offB = 2 + uint32_t(na.size() - 1);
+    m_nodes.resize(1 + na.size() + nb.size());
+    m_nodes[0] = Node{1, 0};
+    auto place = [&](const std::vector<Node>& src, uint32_t at, uint32_t off) {
+      for (size_t i = 0; i < src.size(); ++i) {
+        Node nd = src[i];
+        if (nd.count == 0) nd.first = nd.first + off;
+        m_nodes[i == 0 ? at : i + off] = nd;
+      }
+    };
+    place(na, 1, offA);
+    place(nb, 2, offB);
   }
   m_prims.resize(n);
   for (size_t i = 0; i < n; ++i) m_prims[i] = items[i].index;

@@ -79,6 +79,8 @@ public:
   int depth() const { return m_depth; }
   // Leaf capacity used by the build.
   static constexpr uint32_t kLeafSize = 4;
+  // From this many primitives on, the build splits the two halves on two threads.
+  static constexpr size_t kParallelBuild = 65536;
 
 private:
   void buildNormalSlabs(const std::vector<Vec3>& vertices, const std::vector<std::array<uint32_t, 3>>& tris);

@@ -153,3 +153,37 @@ TEST(TreeData, NormalSlabsHoldTheirTriangles) {
 }
 
 } // namespace
+
+namespace {
+
+// Trees of more than KdopTree::kParallelBuild primitives are built as two halves on two
+// threads: the merged layout passes the structural checks of fromData and the points query
+// agrees with brute force over every mesh point.
+TEST(TreeData, ParallelBuildIsAValidTree) {
+  const TriMesh mesh = makeMouldSurface(300000);
+  ASSERT_GT(mesh.vertices.size(), KdopTree::kParallelBuild);
+  const PartModelPtr part = PartModel::build(mesh);
+  EXPECT_NO_THROW(KdopTree::fromData(part->triangleTree().exportData(), mesh.triangles.size(), true, "t"));
+  EXPECT_NO_THROW(KdopTree::fromData(part->pointTree().exportData(), mesh.vertices.size(), false, "p"));
+  const auto postures = randomPostures(mesh, 40, 3.0, 60, 9);
+  int hits = 0;
+  PointsResult r;
+  for (size_t i = 0; i < postures.size(); ++i) {
+    const auto& p = postures[i];
+    pointsQuery(*part, tool(), p.ref, p.axis, PointsRequest{}, r);
+    const bool brute = brutePointsCollide(mesh, tool(), p.ref, p.axis);
+    EXPECT_EQ(r.collides, brute) << "posture " << i;
+    hits += brute;
+  }
+  // Tools sunk 30 mm along the axis: the shank meets the surface.
+  for (size_t i = 0; i < 8; ++i) {
+    const Vec3 ref = postures[i].ref - 30 * postures[i].axis;
+    pointsQuery(*part, tool(), ref, postures[i].axis, PointsRequest{}, r);
+    const bool brute = brutePointsCollide(mesh, tool(), ref, postures[i].axis);
+    EXPECT_EQ(r.collides, brute) << "sunk posture " << i;
+    hits += brute;
+  }
+  EXPECT_GT(hits, 0);
+}
+
+} // namespace
