@@ -1,5 +1,8 @@
 // hapticam bench servo [--seconds N] [--json] [--part PART] [--busy T] [--spin-margin US]
-//                     [--fixed-margin] [--cpu N]
+//                     [--fixed-margin] [--cpu N] [--floor S]
+// --floor S (default 10): first S seconds of the same loop with nothing to do (a device that
+// is not there, no controller, no worker, no busy thread): the period error the machine itself
+// gives, the floor under the figures of the real run, measured side by side.
 // 60 s (default) of simulated operation in real time: the simulated operator traces a raster of
 // drop-cut CL points over a 140k-triangle part (gen:mould:140000) on the simulated pen, the
 // servo thread renders the proxy on the CL surface at 1 kHz, the scene worker refreshes the
@@ -62,14 +65,26 @@ int runBenchServo(Args& a) {
   sc.spinMargin_us = a.number("spin-margin", sc.spinMargin_us);
   if (a.flag("fixed-margin")) sc.adaptiveMargin = false;
   const long cpu = a.integer("cpu", -1);
+  const double floorSeconds = a.number("floor", 10);
   const bool json = a.flag("json");
   a.finish();
   if (!(seconds > 0 && seconds <= 3600)) throw InputError("argument", "--seconds must be in (0, 3600]");
   if (cpu < -1 || cpu >= long(std::max(1u, std::thread::hardware_concurrency())))
     throw InputError("argument", "--cpu must be -1 (any) or a CPU number below " + std::to_string(std::thread::hardware_concurrency()));
   sc.cpu = int(cpu);
+  if (!(floorSeconds >= 0 && floorSeconds <= 600)) throw InputError("argument", "--floor must be in [0, 600] seconds");
   if (busy < 0 || busy > 64) throw InputError("argument", "--busy must be 0..64");
   if (!(sc.spinMargin_us >= 0 && sc.spinMargin_us <= 1000)) throw InputError("argument", "--spin-margin must be 0..1000 us");
+
+  // The floor: the same loop and timing with nothing to compute.
+  hc::ServoStats floorStats;
+  if (floorSeconds > 0) {
+    hc::ServoLoop idle(std::make_shared<hc::HapticDevice>(), sc);
+    idle.start();
+    std::this_thread::sleep_for(std::chrono::duration<double>(floorSeconds));
+    idle.stop();
+    floorStats = idle.stats();
+  }
 
   const double r = 3, speed = 20;
   const hc::PartModelPtr part = hc::PartModel::build(hc::app::loadPart(partArg));
@@ -164,6 +179,11 @@ int runBenchServo(Args& a) {
     j["wake_latency_p999_us"] = st.wakeLatencyQuantile_us(0.999);
     j["wake_latency_max_us"] = st.maxWakeLatency_us;
     j["cpu"] = cpu;
+    if (floorSeconds > 0)
+      j["floor"] = {{"seconds", floorSeconds}, {"rate_hz", floorStats.rate_hz()}, {"ticks", floorStats.ticks},
+                    {"period_error_p99_ms", floorStats.periodErrorQuantile_ms(0.99)},
+                    {"period_error_p999_ms", floorStats.periodErrorQuantile_ms(0.999)},
+                    {"max_period_error_ms", floorStats.maxPeriodError_ms}, {"overruns", floorStats.overruns}};
     j["pinned"] = servo.pinned();
     j["memory_locked"] = servo.memoryLocked();
     std::cout << j.dump(2) << "\n";
@@ -191,12 +211,18 @@ int runBenchServo(Args& a) {
               st.wakeLatencyQuantile_us(0.99), st.wakeLatencyQuantile_us(0.999), st.maxWakeLatency_us,
               cpu < 0 ? "any" : (std::to_string(cpu) + (servo.pinned() ? " (pinned)" : " (pin refused)")).c_str(),
               servo.memoryLocked() ? "locked" : "not locked");
+  if (floorSeconds > 0)
+    std::printf("floor (the same loop doing nothing, no other thread, %.0f s before the run): rate %.3f Hz, period error "
+                "p99 %.3f ms, p99.9 %.3f ms, max %.3f ms, overruns %llu\n",
+                floorSeconds, floorStats.rate_hz(), floorStats.periodErrorQuantile_ms(0.99),
+                floorStats.periodErrorQuantile_ms(0.999), floorStats.maxPeriodError_ms,
+                (unsigned long long)floorStats.overruns);
   std::printf("period-error histogram:\n%s", st.histogramText().c_str());
   return 0;
 }
 
 hc::app::CommandRegistrar s_reg{{"bench servo", "60 s of the 1 kHz servo loop over a 140k-triangle part, with a busy thread",
-                                 "bench servo [--seconds N] [--json] [--part PART] [--busy T] [--spin-margin US] [--fixed-margin] [--cpu N]",
+                                 "bench servo [--seconds N] [--json] [--part PART] [--busy T] [--spin-margin US] [--fixed-margin] [--cpu N] [--floor S]",
                                  runBenchServo}};
 
 } // namespace

@@ -27,10 +27,10 @@ TEST(BenchCli, TraceBothSchemesPrintsTheRatio) {
 }
 
 TEST(BenchCli, ServoJsonKeys) {
-  auto r = runHapticam("bench servo --seconds 0.5 --part gen:mould:5000 --json");
+  auto r = runHapticam("bench servo --seconds 0.5 --floor 0.3 --part gen:mould:5000 --json");
   ASSERT_EQ(r.code, 0) << r.err;
   expectKeys(r.out, {"rate_hz", "ticks", "period_error_p99_ms", "period_error_p999_ms", "max_tick_ms", "overruns",
-                     "histogram"});
+                     "histogram", "floor", "wake_latency_p999_us", "spin_margin_max_used_us"});
   EXPECT_NE(r.out.find("\"non_finite_forces\": 0"), std::string::npos);
   EXPECT_NE(r.out.find("\"over_limit_forces\": 0"), std::string::npos);
 }
@@ -55,4 +55,10 @@ TEST(BenchCli, BadInputExitsTwoNamingTheProblem) {
   EXPECT_NE(r.err.find("--seconds"), std::string::npos) << r.err;
   r = runHapticam("bench servo --seconds 1 --frobnicate");
   EXPECT_EQ(r.code, 2);
+  r = runHapticam("bench servo --seconds 1 --floor -3");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--floor"), std::string::npos) << r.err;
+  r = runHapticam("bench servo --seconds 1 --cpu 4096");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--cpu"), std::string::npos) << r.err;
 }
