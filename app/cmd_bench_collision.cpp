@@ -7,6 +7,7 @@
 // first --brute postures), and FCL 0.7 (BVHModel<OBBRSS> and BVHModel<KDOP<24>> against
 // fcl::Cylinder for each shank/holder segment; distance on the first --fcl-distance postures),
 // then how often they agree.
+#include "app/bench_timing.h"
 #include "app/command.h"
 #include "app/part_source.h"
 #include "model/collision/collision_internal.h"
@@ -79,18 +80,8 @@ std::vector<Posture> makePostures(const hc::PartModel& part, size_t n, double of
 
 // Per-query times: the thread's CPU time (CLOCK_THREAD_CPUTIME_ID), which leaves out the time
 // the scheduler gives other processes on a shared machine, and the wall time beside it.
-double threadCpuUs() {
-  timespec ts;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return double(ts.tv_sec) * 1e6 + double(ts.tv_nsec) * 1e-3;
-}
-
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const size_t i = std::min(v.size() - 1, size_t(std::max(1.0, std::ceil(q * double(v.size()))) - 1));
-  return v[i];
-}
+using hc::app::percentile;
+using hc::app::threadCpuUs;
 
 struct Stat {
   std::string name;

@@ -7,6 +7,7 @@
 // path segment (fixed axis, and with the axis turning 2 degrees per segment, tolerance 0.01 mm).
 // The interference is timed at full resolution (split by whether the body meets material), at
 // stride 2 (every other ray in both directions), and on a z-dexel volume (z rays only).
+#include "app/bench_timing.h"
 #include "app/command.h"
 #include "app/part_source.h"
 #include "model/collision/dexel_volume.h"
@@ -28,18 +29,8 @@ using hc::InputError;
 using hc::Vec3;
 using Clock = std::chrono::steady_clock;
 
-double threadCpuUs() {
-  timespec ts;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return double(ts.tv_sec) * 1e6 + double(ts.tv_nsec) * 1e-3;
-}
-
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const size_t i = std::min(v.size() - 1, size_t(std::max(1.0, std::ceil(q * double(v.size()))) - 1));
-  return v[i];
-}
+using hc::app::percentile;
+using hc::app::threadCpuUs;
 
 struct Stat {
   std::string name;
