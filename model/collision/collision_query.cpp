@@ -419,7 +419,7 @@ void pointsQuery(const PartModel& part, const Tool& tool, const Vec3& ref, const
     const uint32_t n = stack[--sp];
     uint32_t live = 0; // bit i: segment i may contain points of this node
     for (int i = 0; i < ns; ++i)
-      if (detail::nodeLowerBound(tree, n, ctx[i]) < 0) live |= 1u << i;
+      if (detail::nodeBound(tree, n, ctx[i], 0.0) < 0) live |= 1u << i;
     if (!live) continue;
     const KdopTree::Node& nd = nodes[n];
     if (nd.count == 0) {
