@@ -2,6 +2,7 @@
 // Timing helpers shared by the bench commands: per-query thread CPU time (leaves out the time
 // the scheduler gives other processes on a shared machine) and nearest-rank percentiles.
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <ctime>
 #include <vector>
@@ -20,6 +21,19 @@ inline double percentile(std::vector<double> v, double q) {
   std::sort(v.begin(), v.end());
   const size_t i = std::min(v.size() - 1, size_t(std::max(1.0, std::ceil(q * double(v.size()))) - 1));
   return v[i];
+}
+
+// Runs f() once and appends its thread-CPU and wall time [us] to st.us and st.wallUs; returns
+// what f returns.
+template <class Stat, class F>
+auto timed(Stat& st, F&& f) {
+  const auto w0 = std::chrono::steady_clock::now();
+  const double c0 = threadCpuUs();
+  auto r = f();
+  const double c1 = threadCpuUs();
+  st.wallUs.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - w0).count());
+  st.us.push_back(c1 - c0);
+  return r;
 }
 
 } // namespace hc::app

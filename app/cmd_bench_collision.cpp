@@ -92,16 +92,7 @@ struct Stat {
   double wallMax() const { return wallUs.empty() ? 0 : *std::max_element(wallUs.begin(), wallUs.end()); }
 };
 
-template <class F>
-auto timed(Stat& st, F&& f) {
-  const auto w0 = Clock::now();
-  const double c0 = threadCpuUs();
-  auto r = f();
-  const double c1 = threadCpuUs();
-  st.wallUs.push_back(std::chrono::duration<double, std::micro>(Clock::now() - w0).count());
-  st.us.push_back(c1 - c0);
-  return r;
-}
+using hc::app::timed;
 
 // Brute force over every mesh point: the minimum signed distance to the body segments.
 double brutePoints(const hc::PartModel& part, const hc::geom::Frustum* f, int nf) {

@@ -47,16 +47,7 @@ struct Stat {
   }
 };
 
-template <class F>
-auto timed(Stat& st, F&& f) {
-  const auto w0 = Clock::now();
-  const double c0 = threadCpuUs();
-  auto r = f();
-  const double c1 = threadCpuUs();
-  st.wallUs.push_back(std::chrono::duration<double, std::micro>(Clock::now() - w0).count());
-  st.us.push_back(c1 - c0);
-  return r;
-}
+using hc::app::timed;
 
 // The generated closed mould block: makeMouldSurface's cavity-with-waves surface on a box.
 hc::TriMesh mouldBlock(size_t triangles) {
