@@ -6,6 +6,7 @@
 // area that grew from none before the session. Skipped, with a message, when xvfb-run is missing.
 #include "views/png_image.h"
 #include <gtest/gtest.h>
+#include "window_run.h"
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -13,18 +14,16 @@
 #include <string>
 
 namespace fs = std::filesystem;
+using hc::testing::haveXvfb;
+using hc::testing::runInWindow;
 using hc::views::RgbImage;
 
 namespace {
-
-bool haveXvfb() { return std::system("command -v xvfb-run >/dev/null 2>&1") == 0; }
 
 int run(const std::string& cmd) {
   const int rc = std::system(cmd.c_str());
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
 }
-
-std::string xvfb() { return "xvfb-run -a -s \"-screen 0 1600x1000x24\" "; }
 
 // Pixel classes by colour (the workbench's default colours, shaded by the light: see
 // views/scene_renderer.h ViewColours).
@@ -94,10 +93,10 @@ TEST(WorkbenchGui, SnapSessionOnTheSampleScreenshotsSlow) {
     {"quit": 0}
   ]})";
   std::ofstream(dir / "snap.json") << script;
-  const std::string cmd = "HAPTICAM_CONFIG_DIR=" + (dir / "config").string() + " " + xvfb() + bin + " gui " +
+  const std::string cmd = "HAPTICAM_CONFIG_DIR=" + (dir / "config").string() + " " + bin + " gui " +
                           project.string() + " --script " + (dir / "snap.json").string() +
                           " --width 1280 --height 800 > " + (dir / "gui.log").string() + " 2>&1";
-  const int rc = run(cmd);
+  const int rc = runInWindow(cmd, dir);
   std::ifstream logIn(dir / "gui.log");
   const std::string log((std::istreambuf_iterator<char>(logIn)), std::istreambuf_iterator<char>());
   ASSERT_EQ(rc, 0) << log;

@@ -4,6 +4,7 @@
 // (VerifyController, which ends by itself once every test posture is done), then the mouse
 // stylus in manual mode. Each recorded session is one "record session" undo step.
 #include <gtest/gtest.h>
+#include "window_run.h"
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -11,15 +12,9 @@
 
 namespace fs = std::filesystem;
 
-namespace {
-int run(const std::string& cmd) {
-  const int rc = std::system(cmd.c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
-} // namespace
 
 TEST(WorkbenchModes, LiveManualVerifyAndMouseSessionsRecordSlow) {
-  if (std::system("command -v xvfb-run >/dev/null 2>&1") != 0) GTEST_SKIP() << "xvfb-run is missing";
+  if (!hc::testing::haveXvfb()) GTEST_SKIP() << "xvfb-run is missing";
   const fs::path dir = fs::path(HC_TEST_TMP) / "views_modes";
   fs::remove_all(dir);
   fs::create_directories(dir / "config");
@@ -41,10 +36,10 @@ TEST(WorkbenchModes, LiveManualVerifyAndMouseSessionsRecordSlow) {
   {"expect": {"sessionRunning": false, "noErrors": true}},
   {"quit": 0}
 ]})";
-  const std::string cmd = "HAPTICAM_CONFIG_DIR=" + (dir / "config").string() + " xvfb-run -a -s \"-screen 0 1600x1000x24\" " +
+  const std::string cmd = "HAPTICAM_CONFIG_DIR=" + (dir / "config").string() + " " +
                           std::string(HC_BINARY) + " gui --script " + (dir / "modes.json").string() +
                           " --width 1280 --height 800 > " + (dir / "gui.log").string() + " 2>&1";
-  const int rc = run(cmd);
+  const int rc = hc::testing::runInWindow(cmd, dir);
   std::ifstream in(dir / "gui.log");
   const std::string log((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   ASSERT_EQ(rc, 0) << log;

@@ -5,6 +5,7 @@
 // then redone (Ctrl+Y or Edit > Redo) and it must equal the one after. The expected dumps are
 // the project's own states before and after, not figures from the code under test.
 #include <gtest/gtest.h>
+#include "window_run.h"
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -13,10 +14,10 @@
 #include <vector>
 
 namespace fs = std::filesystem;
+using hc::testing::haveXvfb;
+using hc::testing::runInWindow;
 
 namespace {
-
-bool haveXvfb() { return std::system("command -v xvfb-run >/dev/null 2>&1") == 0; }
 
 int run(const std::string& cmd) {
   const int rc = std::system(cmd.c_str());
@@ -110,10 +111,10 @@ TEST(WorkbenchUndo, EveryPanelCommandUndoesAndRedoesToTheSameProjectSlow) {
   std::ofstream(dir / "undo.json") << st;
 
   const std::string cmd = "cd " + dir.string() + " && HAPTICAM_CONFIG_DIR=" + (dir / "config").string() +
-                          " xvfb-run -a -s \"-screen 0 1600x1000x24\" " + bin + " gui " + project.string() +
+                          " " + bin + " gui " + project.string() +
                           " --script " + (dir / "undo.json").string() + " --width 1280 --height 800 > " +
                           (dir / "gui.log").string() + " 2>&1";
-  const int rc = run(cmd);
+  const int rc = runInWindow(cmd, dir);
   const std::string log = readAll(dir / "gui.log");
   ASSERT_EQ(rc, 0) << log;
   // Every command above ran, was undone and redone (the script stops at the first failure).
@@ -127,8 +128,9 @@ TEST(WorkbenchUndo, DumpChecksFailOnAMissingNameAndOnAChangedProject) {
   fs::create_directories(dir / "config");
   std::ofstream(dir / "bad.json") << R"({"steps": [{"frames": 1}, {"expect": {"dumpEquals": "nothing"}}]})";
   const std::string bin = HC_BINARY;
-  const int rc = run("HAPTICAM_CONFIG_DIR=" + (dir / "config").string() + " xvfb-run -a " + bin + " gui --script " +
-                     (dir / "bad.json").string() + " --width 800 --height 600 > " + (dir / "out.log").string() + " 2>&1");
+  const int rc = runInWindow("HAPTICAM_CONFIG_DIR=" + (dir / "config").string() + " " + bin + " gui --script " +
+                                 (dir / "bad.json").string() + " --width 800 --height 600 > " + (dir / "out.log").string() + " 2>&1",
+                             dir);
   EXPECT_NE(rc, 0);
   const std::string out = readAll(dir / "out.log");
   EXPECT_NE(out.find("bad.json"), std::string::npos) << out;
@@ -136,8 +138,10 @@ TEST(WorkbenchUndo, DumpChecksFailOnAMissingNameAndOnAChangedProject) {
   // A changed project does not pass for the dump taken before the change.
   std::ofstream(dir / "changed.json") << R"({"steps": [{"frames": 1}, {"dump": "x"}, {"tool": "ball:d=5,flute=12,shank=40"},
     {"frames": 2}, {"wait": "jobs"}, {"expect": {"dumpEquals": "x"}}, {"quit": 0}]})";
-  const int rc2 = run("HAPTICAM_CONFIG_DIR=" + (dir / "config").string() + " xvfb-run -a " + bin + " gui --script " +
-                      (dir / "changed.json").string() + " --width 800 --height 600 > " + (dir / "out2.log").string() + " 2>&1");
+  const int rc2 = runInWindow("HAPTICAM_CONFIG_DIR=" + (dir / "config").string() + " " + bin + " gui --script " +
+                                  (dir / "changed.json").string() + " --width 800 --height 600 > " + (dir / "out2.log").string() +
+                                  " 2>&1",
+                              dir);
   EXPECT_EQ(rc2, 1);
   const std::string out2 = readAll(dir / "out2.log");
   EXPECT_NE(out2.find("project dump differs"), std::string::npos) << out2;
