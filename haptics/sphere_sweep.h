@@ -2,12 +2,9 @@
 // Sphere-versus-triangle geometry for the haptic proxy: closest points and continuous motion
 // (time of impact of a moving sphere). Pure functions, no allocation. Units mm.
 #include "model/core/types.h"
+#include "model/geom/closest_point.h" // closestPointOnTriangle
 
 namespace hc {
-
-// The point of triangle (a, b, c) closest to p (Voronoi-region method; degenerate triangles
-// fall back to their edges).
-Vec3 closestPointOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c);
 
 // A moving sphere's first contact with a triangle.
 struct SweepHit {

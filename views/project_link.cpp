@@ -1,5 +1,5 @@
 #include "views/project_link.h"
-#include "model/collision/frustum_geometry.h"
+#include "model/geom/closest_point.h"
 #include <atomic>
 #include <cstring>
 #include <filesystem>
@@ -103,7 +103,7 @@ void markMachined(const PartModel& part, const Tool& tool, const Posture& p, std
   const double r2 = reach.radius * reach.radius;
   for (uint32_t t : scratch) {
     if (t >= flags.size() || flags[t]) continue;
-    const Vec3 q = geom::closestPointOnTriangle(reach.centre, m.corner(t, 0), m.corner(t, 1), m.corner(t, 2));
+    const Vec3 q = closestPointOnTriangle(reach.centre, m.corner(t, 0), m.corner(t, 1), m.corner(t, 2));
     if ((q - reach.centre).squaredNorm() <= r2) {
       flags[t] = 1;
       if (changed) changed->push_back(t);

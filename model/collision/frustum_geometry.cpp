@@ -281,54 +281,6 @@ Vec3 frustumSupport(const Frustum& f, const Vec3& w) {
   return w.dot(p0) >= w.dot(p1) ? p0 : p1;
 }
 
-Vec3 closestPointOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
-  // Voronoi-region walk (the standard construction with barycentric tests).
-  const Vec3 ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return a;
-  const Vec3 bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return b;
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) {
-    const double v = d1 / (d1 - d3);
-    return a + v * ab;
-  }
-  const Vec3 cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return c;
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) {
-    const double w = d2 / (d2 - d6);
-    return a + w * ac;
-  }
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
-    const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-    return b + w * (c - b);
-  }
-  const double denom = 1.0 / (va + vb + vc);
-  if (!std::isfinite(denom)) {
-    // Degenerate triangle: closest of its three edges.
-    Vec3 best = a;
-    double bd = kInf;
-    const Vec3* P[3] = {&a, &b, &c};
-    for (int i = 0; i < 3; ++i) {
-      const Vec3& s0 = *P[i];
-      const Vec3& s1 = *P[(i + 1) % 3];
-      const Vec3 d = s1 - s0;
-      const double l2 = d.squaredNorm();
-      const double t = l2 > 0 ? std::clamp((p - s0).dot(d) / l2, 0.0, 1.0) : 0.0;
-      const Vec3 x = s0 + t * d;
-      const double dd = (p - x).squaredNorm();
-      if (dd < bd) { bd = dd; best = x; }
-    }
-    return best;
-  }
-  const double v = vb * denom, w = vc * denom;
-  return a + ab * v + ac * w;
-}
-
 TriangleSdf triangleSdf(const Frustum& f, const Vec3& v0, const Vec3& v1, const Vec3& v2, double cutoff,
                         bool boolOnly) {
   TriangleSdf out;

@@ -7,6 +7,7 @@
 // The signed distance sdf(p) is the Euclidean distance to the solid outside and minus the
 // distance to its boundary inside; it is convex in p because the frustum is convex.
 #include "model/core/types.h"
+#include "model/geom/closest_point.h"
 
 namespace hc::geom {
 
@@ -37,8 +38,8 @@ struct TriangleSdf {
 TriangleSdf triangleSdf(const Frustum& f, const Vec3& v0, const Vec3& v1, const Vec3& v2,
                         double cutoff = kInf, bool boolOnly = false);
 
-// Closest point of the triangle (v0, v1, v2) to p.
-Vec3 closestPointOnTriangle(const Vec3& p, const Vec3& v0, const Vec3& v1, const Vec3& v2);
+// Closest point of a triangle to p: model/geom/closest_point.h.
+using hc::closestPointOnTriangle;
 
 // Distance between the segment [s0, s1] and the triangle (a, b, c) (0 when they meet).
 double segmentTriangleDistance(const Vec3& s0, const Vec3& s1, const Vec3& a, const Vec3& b, const Vec3& c);

@@ -1,6 +1,6 @@
 #include "model/path/filters.h"
 #include "model/core/error.h"
-#include "model/collision/frustum_geometry.h"
+#include "model/geom/closest_point.h"
 #include "model/kinematics/axis_math.h"
 #include <algorithm>
 #include <cmath>
@@ -668,7 +668,7 @@ Vec3 pseudoNormal(const PartModel& part, const ClosestPoint& cp, std::vector<uin
   Vec3 sum = Vec3::Zero();
   for (uint32_t t : near) {
     const Vec3 p0 = m.corner(t, 0), p1 = m.corner(t, 1), p2 = m.corner(t, 2);
-    if ((geom::closestPointOnTriangle(cp.point, p0, p1, p2) - cp.point).norm() > eps) continue;
+    if ((closestPointOnTriangle(cp.point, p0, p1, p2) - cp.point).norm() > eps) continue;
     const Vec3 ps[3] = {p0, p1, p2};
     double w = M_PI; // on an edge: both faces alike
     for (int k = 0; k < 3; ++k) {

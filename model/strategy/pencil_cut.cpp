@@ -1,5 +1,6 @@
 // Pencil cut by the rolling ball (seed 001 §3, Fig. 3).
 #include "model/core/error.h"
+#include "model/geom/closest_point.h"
 #include "model/strategy/contour_grid.h"
 #include "model/strategy/json_text.h"
 #include "model/strategy/parallel.h"
@@ -10,37 +11,12 @@
 
 namespace hc {
 
-namespace {
-
-// Closest point of triangle abc to p (Ericson, Real-Time Collision Detection, 5.1.5).
-Vec3 closestOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
-  const Vec3 ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return a;
-  const Vec3 bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return b;
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + (d1 / (d1 - d3)) * ab;
-  const Vec3 cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return c;
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + (d2 / (d2 - d6)) * ac;
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
-  const double denom = 1.0 / (va + vb + vc);
-  return a + ab * (vb * denom) + ac * (vc * denom);
-}
-
-} // namespace
-
 bool ballHitsPart(const PartModel& part, const Vec3& c, double radius) {
   if (!(radius > 0)) return false;
   const TriMesh& mesh = part.mesh();
   const double r2 = radius * radius;
   auto triHits = [&](uint32_t t) {
-    return (closestOnTriangle(c, mesh.corner(t, 0), mesh.corner(t, 1), mesh.corner(t, 2)) - c).squaredNorm() < r2;
+    return (closestPointOnTriangle(c, mesh.corner(t, 0), mesh.corner(t, 1), mesh.corner(t, 2)) - c).squaredNorm() < r2;
   };
   const KdopTree& tree = part.triangleTree();
   if (tree.empty()) {

@@ -5,6 +5,7 @@
 #include "io/export/pipeline_json.h"
 #include "io/import/mesh_import.h"
 #include "model/core/error.h"
+#include "model/geom/closest_point.h"
 #include "model/geom/shapes.h"
 #include "model/kinematics/axis_math.h"
 #include "model/path/filters.h"
@@ -33,31 +34,10 @@ struct Rng {
   int integer(int a, int b) { return a + int(uni() * (b - a + 1) - 1e-12); }
 };
 
-// Closest point on triangle abc to p (Ericson, Real-Time Collision Detection 5.1.5).
-Vec3 closestOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
-  const Vec3 ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return a;
-  const Vec3 bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return b;
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + d1 / (d1 - d3) * ab;
-  const Vec3 cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return c;
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + d2 / (d2 - d6) * ac;
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
-  const double denom = 1 / (va + vb + vc);
-  return a + ab * (vb * denom) + ac * (vc * denom);
-}
-
 double bruteDistance(const TriMesh& m, const Vec3& p) {
   double best = kInf;
   for (size_t t = 0; t < m.triangles.size(); ++t)
-    best = std::min(best, (closestOnTriangle(p, m.corner(t, 0), m.corner(t, 1), m.corner(t, 2)) - p).norm());
+    best = std::min(best, (closestPointOnTriangle(p, m.corner(t, 0), m.corner(t, 1), m.corner(t, 2)) - p).norm());
   return best;
 }
 
