@@ -87,26 +87,308 @@ void trianglesWithinCutter(const PartModel& part, const Tool& tool, const Vec3& 
       [&](uint32_t t) { out.push_back(t); });
 }
 
+// ==================================================================== the marker's tree copy
+
+namespace {
+
+// The cutting portion at one posture as core (+) ball: a triangle is within reach when the
+// minimum of the core's signed distance over it is <= reach (dilation + tolerance).
+struct Reach {
+  geom::Frustum f;
+  Vec3 top = Vec3::Zero();
+  bool segment = false; // ball: the core is the axis segment [f.c0, top]
+  double reach = 0;
+  double lo[3] = {}, hi[3] = {}; // box of the region within reach
+};
+
+Reach makeReach(const Tool& tool, const Vec3& ref, const Vec3& axis, double tolerance) {
+  const detail::CutterCore cc = detail::cutterCore(tool, ref, axis);
+  Reach r;
+  r.f = cc.core;
+  r.top = cc.core.c0 + cc.core.len * cc.core.a;
+  r.segment = cc.core.r0 == 0 && cc.core.r1 == 0;
+  r.reach = cc.dilation + tolerance;
+  for (int i = 0; i < 3; ++i) {
+    const double s = std::sqrt(std::max(0.0, 1.0 - r.f.a[i] * r.f.a[i]));
+    const double margin = r.reach + 1e-9 * (1.0 + std::abs(r.f.c0[i]) + r.f.len);
+    r.lo[i] = std::min(r.f.c0[i] - r.f.r0 * s, r.top[i] - r.f.r1 * s) - margin;
+    r.hi[i] = std::max(r.f.c0[i] + r.f.r0 * s, r.top[i] + r.f.r1 * s) + margin;
+  }
+  return r;
+}
+
+// Signed distance of p to the core; q (if given) receives its closest boundary point.
+inline double coreDistance(const Reach& r, const Vec3& p, Vec3* q) {
+  if (!r.segment) return geom::frustumSdf(r.f, p, q);
+  const double t = std::clamp((p - r.f.c0).dot(r.f.a), 0.0, r.f.len);
+  const Vec3 foot = r.f.c0 + t * r.f.a;
+  if (q) *q = foot;
+  return (p - foot).norm();
+}
+
+inline Vec3 corner(const float* v, int i) { return Vec3(v[3 * i], v[3 * i + 1], v[3 * i + 2]); }
+
+// Margin [mm] for bounds computed in double from exact float data (their rounding only).
+constexpr double kSlack = 1e-9;
+
+} // namespace
+
 TriangleMarker::TriangleMarker(PartModelPtr part) : m_part(std::move(part)) {
   HC_ASSERT(m_part != nullptr, "TriangleMarker needs a part");
   m_marked.assign(m_part->mesh().triangleCount(), 0);
+  build();
+}
+
+void TriangleMarker::build() {
+  const KdopTree& tree = m_part->triangleTree();
+  const TriMesh& mesh = m_part->mesh();
+  if (tree.empty()) return;
+  HC_ASSERT(mesh.triangleCount() < kMarkBit, "too many triangles for a TriangleMarker");
+  const auto& tn = tree.nodes();
+  const auto& prims = tree.primIndices();
+  // Triangles under each tree node (children come after their parent: one backward pass).
+  std::vector<uint32_t> under(tn.size());
+  for (size_t i = tn.size(); i-- > 0;)
+    under[i] = tn[i].count != 0 ? tn[i].count : under[tn[i].first] + under[tn[i].first + 1];
+
+  m_nodes.reserve(prims.size() / (kLeafTriangles / 2) + 2);
+  m_tris.reserve(prims.size());
+  double dev = 0;
+  auto appendLeafTriangles = [&](uint32_t t) {
+    // Depth-first over the (small) tree subtree: its leaves' triangles in order.
+    uint32_t stack[128];
+    int sp = 0;
+    stack[sp++] = t;
+    while (sp > 0) {
+      const KdopTree::Node& nd = tn[stack[--sp]];
+      if (nd.count == 0) {
+        stack[sp++] = nd.first + 1;
+        stack[sp++] = nd.first;
+        continue;
+      }
+      for (uint32_t j = nd.first; j < nd.first + nd.count; ++j) {
+        Tri tri;
+        tri.id = prims[j];
+        for (int c = 0; c < 3; ++c) {
+          const Vec3& v = mesh.corner(prims[j], c);
+          for (int a = 0; a < 3; ++a) tri.v[3 * c + a] = float(v[a]);
+          dev = std::max(dev, (v - corner(tri.v, c)).norm());
+        }
+        m_tris.push_back(tri);
+      }
+    }
+  };
+
+  // Pre-order, left first: each node's triangles are one contiguous run, and a left child's
+  // records follow its parent's closely.
+  struct Entry {
+    uint32_t tree, mine;
+  };
+  std::vector<Entry> stack;
+  stack.push_back({0, 0});
+  m_nodes.emplace_back();
+  m_nodeCount = 2; // the root alone in the first pair: every sibling pair is one block
+  node(0).parent = 0;
+  while (!stack.empty()) {
+    const Entry e = stack.back();
+    stack.pop_back();
+    const float* s = tree.slabs(e.tree);
+    Node& nd = node(e.mine);
+    for (int a = 0; a < 3; ++a) {
+      nd.lo[a] = s[2 * a];
+      nd.hi[a] = s[2 * a + 1];
+    }
+    if (const float* ns = tree.normalSlab(e.tree)) {
+      for (int a = 0; a < 3; ++a) nd.n[a] = ns[a];
+      nd.nlo = ns[3];
+      nd.nhi = ns[4];
+    } else { // the box's own z slab
+      nd.n[0] = nd.n[1] = 0;
+      nd.n[2] = 1;
+      nd.nlo = s[4];
+      nd.nhi = s[5];
+    }
+    nd.begin = uint32_t(m_tris.size());
+    nd.end = nd.begin + under[e.tree];
+    const KdopTree::Node& t = tn[e.tree];
+    if (t.count != 0 || under[e.tree] <= kLeafTriangles) {
+      nd.child = kLeaf;
+      appendLeafTriangles(e.tree);
+      HC_ASSERT(m_tris.size() == nd.end, "triangle tree subtree counts");
+      continue;
+    }
+    const uint32_t c = m_nodeCount;
+    nd.child = c; // nd is not used below: emplace_back may move the records
+    m_nodes.emplace_back();
+    m_nodeCount += 2;
+    node(c).parent = node(c + 1).parent = e.mine;
+    stack.push_back({t.first + 1, c + 1});
+    stack.push_back({t.first, c});
+  }
+  m_full.assign(m_nodeCount, 0);
+  m_position.assign(m_tris.size(), 0);
+  for (size_t j = 0; j < m_tris.size(); ++j) m_position[m_tris[j].id] = uint32_t(j);
+  m_eps = dev * (1.0 + 1e-6) + kSlack;
+}
+
+void TriangleMarker::setFull(uint32_t node) {
+  m_full[node] = 1;
+  while (node != 0) {
+    const uint32_t p = this->node(node).parent;
+    const uint32_t c = this->node(p).child;
+    if (!m_full[c] || !m_full[c + 1]) return;
+    m_full[p] = 1;
+    node = p;
+  }
+}
+
+void TriangleMarker::takeRange(uint32_t begin, uint32_t end, std::vector<uint32_t>& newly) {
+  for (uint32_t j = begin; j < end; ++j) {
+    Tri& tri = m_tris[j];
+    if (tri.id & kMarkBit) continue;
+    m_marked[tri.id] = 1;
+    newly.push_back(tri.id);
+    tri.id |= kMarkBit;
+  }
 }
 
 size_t TriangleMarker::mark(const Tool& tool, const Vec3& ref, const Vec3& axis, double tolerance,
                             std::vector<uint32_t>& newly) {
   newly.clear();
-  const auto& prims = m_part->triangleTree().primIndices();
-  auto one = [&](uint32_t t) {
-    if (m_marked[t]) return;
-    m_marked[t] = 1;
-    newly.push_back(t);
+  m_stats = Stats{};
+  if (m_nodes.empty() || m_full[0]) return 0;
+  const Reach r = makeReach(tool, ref, axis, tolerance);
+  const double T = r.reach, eps = m_eps;
+  const TriMesh& mesh = m_part->mesh();
+
+  // Is the triangle at position j within reach? Float corners first (their distances are
+  // within eps of the exact ones: the distance to a set is 1-Lipschitz in each corner), the
+  // mesh's doubles only when a float answer lies within eps of the reach.
+  auto within = [&](const Tri& tri) {
+    const Vec3 w0 = corner(tri.v, 0), w1 = corner(tri.v, 1), w2 = corner(tri.v, 2);
+    const Vec3 cen = (w0 + w1 + w2) / 3.0;
+    const double rad =
+        std::sqrt(std::max({(w0 - cen).squaredNorm(), (w1 - cen).squaredNorm(), (w2 - cen).squaredNorm()}));
+    // Lower bounds over the triangle: the sdf at the centroid less the corners' reach (it is
+    // 1-Lipschitz), then its plane at the centroid, least at a corner (it is convex).
+    auto farFrom = [&](const Vec3& x, double radius) {
+      Vec3 q;
+      const double d = coreDistance(r, x, &q);
+      if (d - radius > T + eps) return true;
+      Vec3 g = x - q;
+      const double gn = g.norm();
+      if (!(gn > 1e-12)) return false;
+      g /= d < 0 ? -gn : gn;
+      return d + std::min({g.dot(w0 - x), g.dot(w1 - x), g.dot(w2 - x)}) > T + eps;
+    };
+    if (r.segment) {
+      const double lo = T - eps;
+      if (lo >= 0) {
+        auto d2 = [&](const Vec3& p) {
+          const double t = std::clamp((p - r.f.c0).dot(r.f.a), 0.0, r.f.len);
+          return (p - (r.f.c0 + t * r.f.a)).squaredNorm();
+        };
+        if (std::min({d2(w0), d2(w1), d2(w2)}) <= lo * lo) return true;
+      }
+      if (farFrom(cen, rad)) return false;
+      ++m_stats.exact;
+      const double d = geom::segmentTriangleDistance(r.f.c0, r.top, w0, w1, w2);
+      if (d <= T - eps) return true;
+      if (d > T + eps) return false;
+      ++m_stats.doubles;
+      const uint32_t t = tri.id & ~kMarkBit;
+      return geom::segmentTriangleDistance(r.f.c0, r.top, mesh.corner(t, 0), mesh.corner(t, 1), mesh.corner(t, 2)) <=
+             T;
+    }
+    if (std::min({geom::frustumSdf(r.f, w0), geom::frustumSdf(r.f, w1), geom::frustumSdf(r.f, w2)}) <= T - eps)
+      return true;
+    if (farFrom(cen, rad)) return false;
+    ++m_stats.exact;
+    const double v = geom::triangleSdf(r.f, w0, w1, w2, T + 2 * eps, false).value;
+    if (v <= T - eps) return true;
+    if (v > T + eps) return false;
+    ++m_stats.doubles;
+    const uint32_t t = tri.id & ~kMarkBit;
+    const Vec3 &v0 = mesh.corner(t, 0), &v1 = mesh.corner(t, 1), &v2 = mesh.corner(t, 2);
+    return geom::frustumSdf(r.f, v0) <= T || geom::frustumSdf(r.f, v1) <= T || geom::frustumSdf(r.f, v2) <= T ||
+           geom::triangleSdf(r.f, v0, v1, v2, T, false).value <= T;
   };
-  visitWithin(
-      *m_part, tool, ref, axis, tolerance,
-      [&](uint32_t b, uint32_t e) {
-        for (uint32_t j = b; j < e; ++j) one(prims[j]);
-      },
-      one);
+
+  uint32_t stack[128];
+  int sp = 0;
+  stack[sp++] = 0;
+  while (sp > 0) {
+    const uint32_t i = stack[--sp];
+    const Node& nd = node(i);
+    ++m_stats.nodes;
+    if (nd.lo[0] > r.hi[0] || nd.hi[0] < r.lo[0] || nd.lo[1] > r.hi[1] || nd.hi[1] < r.lo[1] ||
+        nd.lo[2] > r.hi[2] || nd.hi[2] < r.lo[2])
+      continue;
+    const Vec3 lo(nd.lo[0], nd.lo[1], nd.lo[2]), hi(nd.hi[0], nd.hi[1], nd.hi[2]);
+    const Vec3 c = 0.5 * (lo + hi), h = 0.5 * (hi - lo);
+    const double hn = h.norm();
+    Vec3 q;
+    const double d = coreDistance(r, c, &q);
+    // The core's sdf is 1-Lipschitz (ball of radius |h| around the box centre) and convex (its
+    // plane at the centre is below it; bounded over the box and the normal slab).
+    if (d - hn > T + kSlack) continue;
+    bool inside = d + hn <= T - kSlack;
+    if (!inside) {
+      Vec3 g = c - q;
+      const double gn = g.norm();
+      if (gn > 1e-12) {
+        g /= d < 0 ? -gn : gn;
+        if (d - (std::abs(g.x()) * h.x() + std::abs(g.y()) * h.y() + std::abs(g.z()) * h.z()) > T + kSlack) continue;
+        const Vec3 m(nd.n[0], nd.n[1], nd.n[2]);
+        const double m2 = m.squaredNorm();
+        if (m2 > 0) {
+          const double alpha = g.dot(m) / m2;
+          const Vec3 p = g - alpha * m;
+          const double mc = m.dot(c);
+          const double along = alpha >= 0 ? alpha * (double(nd.nlo) - mc) : alpha * (double(nd.nhi) - mc);
+          if (d + along - (std::abs(p.x()) * h.x() + std::abs(p.y()) * h.y() + std::abs(p.z()) * h.z()) > T + kSlack)
+            continue;
+        }
+      }
+      // Convex: the sdf's maximum over the box is at a corner.
+      if (d <= T && hn <= 2 * T + std::max(r.f.r0, r.f.r1) + r.f.len) {
+        inside = true;
+        for (int k = 0; k < 8 && inside; ++k) {
+          const Vec3 x(k & 1 ? hi.x() : lo.x(), k & 2 ? hi.y() : lo.y(), k & 4 ? hi.z() : lo.z());
+          inside = coreDistance(r, x, nullptr) <= T - kSlack;
+        }
+      }
+    }
+    if (inside) {
+      ++m_stats.inside;
+      takeRange(nd.begin, nd.end, newly);
+      setFull(i);
+      continue;
+    }
+    if (nd.child == kLeaf) {
+      bool all = true;
+      for (uint32_t j = nd.begin; j < nd.end; ++j) {
+        Tri& tri = m_tris[j];
+        if (tri.id & kMarkBit) continue;
+        ++m_stats.triangles;
+        if (within(tri)) {
+          m_marked[tri.id] = 1;
+          newly.push_back(tri.id);
+          tri.id |= kMarkBit;
+        } else {
+          all = false;
+        }
+      }
+      if (all) setFull(i);
+      continue;
+    }
+    __builtin_prefetch(&m_nodes[nd.child >> 1]);
+    __builtin_prefetch(reinterpret_cast<const char*>(&m_nodes[nd.child >> 1]) + 64);
+    for (uint32_t ch : {nd.child + 1, nd.child}) {
+      if (m_full[ch]) ++m_stats.fullSkips;
+      else stack[sp++] = ch;
+    }
+  }
   m_count += newly.size();
   return newly.size();
 }
@@ -115,12 +397,15 @@ bool TriangleMarker::setMarked(uint32_t triangle) {
   HC_ASSERT(triangle < m_marked.size(), "triangle index out of range");
   if (m_marked[triangle]) return false;
   m_marked[triangle] = 1;
+  if (!m_tris.empty()) m_tris[m_position[triangle]].id |= kMarkBit;
   ++m_count;
   return true;
 }
 
 void TriangleMarker::clear() {
   std::fill(m_marked.begin(), m_marked.end(), uint8_t(0));
+  std::fill(m_full.begin(), m_full.end(), uint8_t(0));
+  for (Tri& t : m_tris) t.id &= ~kMarkBit;
   m_count = 0;
 }
 

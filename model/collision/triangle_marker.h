@@ -5,9 +5,16 @@
 //
 // A triangle is within reach when the minimum over the triangle of the distance to the cutting
 // solid (ball, flat end, torus or taper with its flutes, see gougeQuery) is <= tolerance; a
-// triangle that dips into the cutter counts too. Whole k-DOP subtrees whose box lies within
-// reach are marked without testing each triangle, so the cost follows the rim of the contact
-// patch, not its area.
+// triangle that dips into the cutter counts too. Whole subtrees whose box lies within reach are
+// marked without testing each triangle, so the cost follows the rim of the contact patch, not
+// its area.
+//
+// The marker keeps its own copy of the part's triangle tree in a cache-friendly form (built
+// once in the constructor from PartModel::triangleTree(), about 70 bytes per triangle): one
+// 64-byte record per node (box, normal slab, triangle range), the triangles' corners as floats
+// in tree order (exact answers still: a float test within the rounding error of the tolerance
+// is redone on the mesh's doubles), and a per-node "all marked" bit, so a posture over an
+// already machined region visits only the rim of its patch.
 #include "model/collision/part_model.h"
 #include "model/collision/tool.h"
 #include <cstdint>
@@ -22,6 +29,7 @@ void trianglesWithinCutter(const PartModel& part, const Tool& tool, const Vec3& 
 
 class TriangleMarker {
 public:
+  // Builds the marker's tree copy: O(triangles), a few hundred ms per million triangles.
   explicit TriangleMarker(PartModelPtr part);
 
   // Marks the triangles within tolerance of the cutting portion; newly receives (after clear())
@@ -38,10 +46,55 @@ public:
   bool setMarked(uint32_t triangle);
   void clear();
 
+  // Counters of the last mark() (for benchmarks and tests of the pruning).
+  struct Stats {
+    uint32_t nodes = 0;      // node records read
+    uint32_t fullSkips = 0;  // subtrees skipped because all their triangles were marked
+    uint32_t inside = 0;     // subtrees marked whole
+    uint32_t triangles = 0;  // unmarked triangles tested one by one
+    uint32_t exact = 0;      // of those, resolved by the exact triangle distance
+    uint32_t doubles = 0;    // of those, redone on the mesh's doubles (float result too close)
+  };
+  const Stats& lastStats() const { return m_stats; }
+
+  // Largest leaf of the marker's tree copy (subtrees of the part's tree up to this many
+  // triangles become one leaf, tested in one contiguous run).
+  static constexpr uint32_t kLeafTriangles = 8;
+
 private:
+  struct alignas(64) Node {
+    float lo[3], hi[3];   // box (outward-rounded: holds the mesh's double corners)
+    float n[3], nlo, nhi; // normal slab: nlo <= n.x <= nhi over the node's triangles
+    uint32_t child;       // inner: left child, right = child + 1; leaf: kLeaf
+    uint32_t begin, end;  // triangle positions (tree order) under the node
+    uint32_t parent;      // the root's is 0
+  };
+  // Sibling records share one 128-byte block (the adjacent-line prefetch brings both).
+  struct alignas(128) NodePair {
+    Node n[2];
+  };
+  struct Tri {
+    float v[9];           // corners, rounded to nearest
+    uint32_t id;          // triangle index in the mesh, | kMarkBit once marked
+  };
+  static constexpr uint32_t kLeaf = 0xffffffffu;
+  static constexpr uint32_t kMarkBit = 0x80000000u;
+  Node& node(uint32_t i) { return m_nodes[i >> 1].n[i & 1]; }
+  const Node& node(uint32_t i) const { return m_nodes[i >> 1].n[i & 1]; }
+  void build();
+  void setFull(uint32_t node);
+  void takeRange(uint32_t begin, uint32_t end, std::vector<uint32_t>& newly);
+
   PartModelPtr m_part;
   std::vector<uint8_t> m_marked;
   size_t m_count = 0;
+  std::vector<NodePair> m_nodes; // node 0 = the root (its pair's second slot unused)
+  uint32_t m_nodeCount = 0;
+  std::vector<Tri> m_tris;       // tree order
+  std::vector<uint32_t> m_position; // triangle index -> its position in m_tris
+  std::vector<uint8_t> m_full; // per node: every triangle under it is marked
+  double m_eps = 0;            // bound on |float corner - double corner| (Euclidean) [mm]
+  Stats m_stats;
 };
 
 } // namespace hc
