@@ -1,5 +1,6 @@
 #include "haptics/effects.h"
 #include <algorithm>
+#include <cmath>
 
 namespace hc {
 
@@ -19,6 +20,16 @@ GuidePlane GuidePlane::axisConstant(int axis, double value, double r) {
   g.point[std::clamp(axis, 0, 2)] = value;
   g.radius = r;
   return g;
+}
+
+bool GuidePlane::fromCommandValues(const double* values, GuidePlane& out) noexcept {
+  GuidePlane g;
+  g.normal = Vec3(values[0], values[1], values[2]);
+  g.point = Vec3(values[3], values[4], values[5]);
+  g.radius = values[6];
+  if (!(g.normal.allFinite() && g.normal.norm() > 0 && g.point.allFinite() && std::isfinite(g.radius))) return false;
+  out = g;
+  return true;
 }
 
 PlaneConstraint GuidePlane::constraint() const {

@@ -22,6 +22,10 @@ struct GuidePlane {
   // axis-constant plane: coordinate `axis` (0 = x, 1 = y, 2 = z) held at value.
   static GuidePlane axisConstant(int axis, double value, double r);
 
+  // The plane a ServoCommand::SetGuidePlane carries in its values (normal xyz, point xyz,
+  // radius); false, and out untouched, when they are not a usable plane (NaN, zero normal).
+  static bool fromCommandValues(const double* values, GuidePlane& out) noexcept;
+
   // The haptic constraint plane for the proxy (n . x = n . point + r).
   PlaneConstraint constraint() const;
   // Signed distance of p from the haptic plane [mm].

@@ -17,10 +17,7 @@ void ProxyController::command(const ServoCommand& cmd) noexcept {
   switch (cmd.kind) {
   case ServoCommand::Kind::SetGuidePlane: {
     GuidePlane g;
-    g.normal = Vec3(cmd.values[0], cmd.values[1], cmd.values[2]);
-    g.point = Vec3(cmd.values[3], cmd.values[4], cmd.values[5]);
-    g.radius = cmd.values[6];
-    if (g.normal.allFinite() && g.normal.norm() > 0 && g.point.allFinite()) m_plane = g.constraint();
+    if (GuidePlane::fromCommandValues(cmd.values, g)) m_plane = g.constraint();
     break;
   }
   case ServoCommand::Kind::ClearGuidePlane: m_plane.active = false; break;

@@ -6,6 +6,8 @@
 // (collided / heavily held since the point began) that the record's flags carry. Servo thread,
 // noexcept, no allocation.
 #include "haptics/modes/mode_controller.h"
+#include <algorithm>
+#include <vector>
 
 namespace hc {
 
@@ -94,6 +96,37 @@ inline void fillRecord(Posture& p, const Vec3& position, const Vec3& axis, doubl
   p.mode = mode;
   p.flags = flags;
   p.clIndex = clIndex;
+}
+
+// The commands of a point-by-point mode (snap over CL points, verify over test postures): record
+// button, skip (marks an open point skipped), back, redo from an index, pause, resume. `done` holds
+// 0 = open, 1 = recorded, 2 = skipped per point; moveTo(i) is the controller's own. Returns false
+// for a command it does not know (the caller may handle it).
+template <class MoveTo>
+bool pointSequenceCommand(const ServoCommand& cmd, int32_t index, std::vector<uint8_t>& done, ModeStatus& s,
+                          bool& recordButton, MoveTo&& moveTo) noexcept {
+  const int32_t n = int32_t(done.size());
+  switch (cmd.code) {
+  case kModeRecord: recordButton = true; return true;
+  case kModeSkip:
+    if (!s.finished) {
+      if (done[size_t(index)] == 0) {
+        done[size_t(index)] = 2;
+        s.skipped++;
+      }
+      moveTo(index + 1);
+    }
+    return true;
+  case kModeBack: moveTo(std::max(0, std::min(index, n) - 1)); return true;
+  case kModeRedoFrom: {
+    const double v = cmd.values[0];
+    if (v >= 0 && v < n) moveTo(int32_t(v));
+    return true;
+  }
+  case kModePause: s.paused = true; return true;
+  case kModeResume: s.paused = false; return true;
+  default: return false;
+  }
 }
 
 } // namespace hc

@@ -33,25 +33,7 @@ void SnapController::enter(const ServoInput& in) noexcept {
 
 void SnapController::command(const ServoCommand& cmd) noexcept {
   if (cmd.kind != ServoCommand::Kind::User) return;
-  const int32_t n = int32_t(m_cl.size());
-  switch (cmd.code) {
-  case kModeRecord: m_recordButton = true; break;
-  case kModeSkip:
-    if (!m_s.finished) {
-      if (m_done[size_t(m_index)] == 0) { m_done[size_t(m_index)] = 2; m_s.skipped++; }
-      moveTo(m_index + 1);
-    }
-    break;
-  case kModeBack: moveTo(std::max(0, std::min(m_index, n) - 1)); break;
-  case kModeRedoFrom: {
-    const double v = cmd.values[0];
-    if (v >= 0 && v < n) moveTo(int32_t(v));
-    break;
-  }
-  case kModePause: m_s.paused = true; break;
-  case kModeResume: m_s.paused = false; break;
-  default: break;
-  }
+  pointSequenceCommand(cmd, m_index, m_done, m_s, m_recordButton, [this](int32_t i) { moveTo(i); });
 }
 
 void SnapController::step(const ServoInput& in, ServoOutput& out) noexcept {

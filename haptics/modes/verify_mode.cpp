@@ -32,29 +32,11 @@ void VerifyController::enter(const ServoInput& in) noexcept {
 
 void VerifyController::command(const ServoCommand& cmd) noexcept {
   if (cmd.kind != ServoCommand::Kind::User) return;
-  const int32_t n = int32_t(m_test.size());
-  switch (cmd.code) {
-  case kModeRecord: m_recordButton = true; break;
-  case kModeSkip:
-    if (!m_s.finished) {
-      if (m_done[size_t(m_index)] == 0) { m_done[size_t(m_index)] = 2; m_s.skipped++; }
-      moveTo(m_index + 1);
-    }
-    break;
-  case kModeBack: moveTo(std::max(0, std::min(m_index, n) - 1)); break;
-  case kModeRedoFrom: {
-    const double v = cmd.values[0];
-    if (v >= 0 && v < n) moveTo(int32_t(v));
-    break;
-  }
-  case kModePause: m_s.paused = true; break;
-  case kModeResume: m_s.paused = false; break;
-  case kModeSetGhost:
+  if (pointSequenceCommand(cmd, m_index, m_done, m_s, m_recordButton, [this](int32_t i) { moveTo(i); })) return;
+  if (cmd.code == kModeSetGhost) {
     m_s.ghostValid = cmd.values[6] != 0;
     m_s.ghostPosition = Vec3(cmd.values[0], cmd.values[1], cmd.values[2]);
     m_s.ghostAxis = Vec3(cmd.values[3], cmd.values[4], cmd.values[5]);
-    break;
-  default: break;
   }
 }
 
