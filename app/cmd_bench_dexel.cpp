@@ -5,8 +5,10 @@
 // own (divergence theorem) volume, the interference query (tool body and cutting portion per
 // dexel) at random postures near the top surface, and the stock removal of a ball-end sweep per
 // path segment (fixed axis, and with the axis turning 2 degrees per segment, tolerance 0.01 mm).
-// The interference is timed at full resolution (split by whether the body meets material), at
-// stride 2 (every other ray in both directions), and on a z-dexel volume (z rays only).
+// The interference is timed at full resolution (split by whether the body meets material), as
+// the force sums (interferenceSums: no hit list), deep in material (the tip pushed flute + 5 mm
+// into the part along the axis, hit list and sums), at stride 2 (every other ray in both
+// directions), and on a z-dexel volume (z rays only).
 #include "app/bench_timing.h"
 #include "app/command.h"
 #include "app/part_source.h"
@@ -172,6 +174,29 @@ int runBenchDexel(Args& a) {
       visited += r.raysVisited;
     }
 
+    // The same postures summed for the force model (no hit list): interferenceSums.
+    Stat qs{"interference_sums", {}, {}}, qsBody{"interference_sums_body_hit", {}, {}};
+    for (const Posture& p : postures) {
+      const hc::DexelForceSums r = timed(qs, [&] { return vol.interferenceSums(tool, p.ref, p.axis); });
+      if (r.query.bodyHit) {
+        qsBody.us.push_back(qs.us.back());
+        qsBody.wallUs.push_back(qs.wallUs.back());
+      }
+    }
+    // Deep in material: the same postures with the tip pushed `deep` mm into the part along
+    // the axis (the whole cutting portion and the start of the shank buried).
+    const double deep = tool.fluteLength + 5;
+    Stat qd{"interference_deep", {}, {}}, qdSums{"interference_deep_sums", {}, {}};
+    size_t foundDeep = 0, truncDeep = 0;
+    for (const Posture& p : postures) {
+      const Vec3 ref = p.ref - (deep + tool.radius()) * p.axis;
+      const hc::DexelQueryResult r =
+          timed(qd, [&] { return vol.interference(tool, ref, p.axis, hits.data(), hits.size()); });
+      foundDeep += r.found;
+      truncDeep += r.truncated;
+      timed(qdSums, [&] { return vol.interferenceSums(tool, ref, p.axis).query.found; });
+    }
+
     // The same postures at stride 2 (every other ray in u and v: a servo level of detail).
     Stat q2{"interference_stride2", {}, {}};
     size_t found2 = 0;
@@ -227,6 +252,13 @@ int runBenchDexel(Args& a) {
     run["interference"] = q.row();
     run["interference_no_body_hit"] = qFree.row();
     run["interference_body_hit"] = qBody.row();
+    run["interference_sums"] = qs.row();
+    run["interference_sums_body_hit"] = qsBody.row();
+    run["interference_deep"] = qd.row();
+    run["interference_deep_sums"] = qdSums.row();
+    run["deep_mm"] = deep;
+    run["interference_deep_mean_hits"] = double(foundDeep) / double(postures.size());
+    run["postures_deep_truncated"] = truncDeep;
     run["interference_stride2"] = q2.row();
     run["zdexel_build_ms"] = zBuildMs;
     run["zdexel_memory_mb"] = double(zvol.memoryBytes()) / (1024.0 * 1024.0);
@@ -251,7 +283,7 @@ int runBenchDexel(Args& a) {
                   vol.volume(), 100 * (vol.volume() - meshVol) / meshVol);
       std::printf("  %-26s %8s %10s %10s %10s %10s %10s\n", "us per call", "n", "median", "p99", "max", "wall_med",
                   "wall_p99");
-      for (const Stat* s : {&q, &qFree, &qBody, &q2, &qz, &sFixed, &sTurn}) {
+      for (const Stat* s : {&q, &qFree, &qBody, &qs, &qsBody, &qd, &qdSums, &q2, &qz, &sFixed, &sTurn}) {
         const nlohmann::json r = s->row();
         std::printf("  %-26s %8zu %10.2f %10.2f %10.2f %10.2f %10.2f\n", s->name.c_str(), s->us.size(),
                     r["median_us"].get<double>(), r["p99_us"].get<double>(), r["max_us"].get<double>(),
@@ -263,6 +295,8 @@ int runBenchDexel(Args& a) {
                   "body hits, %zu with cutter hits, %zu truncated (buffer %zu)\n",
                   double(found) / double(postures.size()), double(visited) / double(postures.size()), bodyHits,
                   postures.size(), cutterHits, truncated, hits.size());
+      std::printf("  deep (tip %.0f mm into the part along the axis): %.0f hits per query on average, %zu truncated\n",
+                  deep, double(foundDeep) / double(postures.size()), truncDeep);
       std::printf("  sweeps: %ld fixed-axis + %ld turning segments (1 mm, ball 2-3 mm deep), %.1f mm^3 removed\n",
                   nSegments, nSegments, removed);
     }

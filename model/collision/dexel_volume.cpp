@@ -541,119 +541,355 @@ void DexelVolume::forRaysIn(int d, const Box3& box, TileFn&& tileFn, RayFn&& ray
     }
 }
 
-DexelQueryResult DexelVolume::interference(const Tool& tool, const Vec3& ref, const Vec3& axis, DexelHit* out,
-                                           size_t capacity, int stride) const noexcept {
-  DexelQueryResult res;
+// ==================================================================== interference
+namespace {
+
+// Body chords closer than this along a ray are merged into one element [mm].
+constexpr double kMergeGap = 1e-9;
+
+// A tool piece as the rays of one family see it: its base and axis in the family frame (u, v
+// across the rays, t along them; a ray is the line (u, v, t) with t free), for chords in
+// closed form, and the shadow of its bounding capsule on the ray plane for the row ranges.
+struct RayPiece {
+  const Piece* piece = nullptr;
+  uint8_t kind = Piece::Frustum;
+  double bu = 0, bv = 0, bd = 0; // frustum base / sphere centre / disc centre
+  double su = 0, sv = 0, sd = 0; // slab base (slab pieces)
+  double au = 0, av = 0, ad = 0; // axis
+  double len = 0, r0 = 0, k = 0; // frustum: radius r0 + k h at height h in [0, len]; sphere: r0
+  double A = 0, invA = 0, Rk = 0; // frustum: the chord quadratic's t^2 coefficient, 1 / A, k * ad
+  double invAd = 0;              // 1 / ad (0 when the rays run across the axis)
+  double slabLen = 0;
+  double pu0 = 0, pv0 = 0, pu1 = 0, pv1 = 0, capR = 0; // bounding capsule's shadow
+  double boxU0 = 0, boxU1 = 0, boxV0 = 0, boxV1 = 0, boxD0 = 0, boxD1 = 0;
+};
+
+RayPiece rayPiece(const Piece& p, int d) {
+  const int ku = (d + 1) % 3, kv = (d + 2) % 3;
+  RayPiece r;
+  r.piece = &p;
+  r.kind = p.kind;
+  r.bu = p.base[ku]; r.bv = p.base[kv]; r.bd = p.base[d];
+  r.su = p.slabBase[ku]; r.sv = p.slabBase[kv]; r.sd = p.slabBase[d];
+  r.au = p.a[ku]; r.av = p.a[kv]; r.ad = p.a[d];
+  r.invAd = std::abs(r.ad) < 1e-15 ? 0.0 : 1.0 / r.ad;
+  r.len = p.len;
+  r.r0 = p.r0;
+  r.k = p.len > 0 ? (p.r1 - p.r0) / p.len : 0;
+  r.Rk = r.k * r.ad;
+  r.A = (1 - r.ad * r.ad) - r.Rk * r.Rk;
+  r.invA = std::abs(r.A) < 1e-14 ? 0.0 : 1.0 / r.A;
+  r.slabLen = p.slabLen;
+  r.pu0 = p.capA[ku]; r.pv0 = p.capA[kv]; r.pu1 = p.capB[ku]; r.pv1 = p.capB[kv]; r.capR = p.capR;
+  r.boxU0 = p.box.min[ku]; r.boxU1 = p.box.max[ku];
+  r.boxV0 = p.box.min[kv]; r.boxV1 = p.box.max[kv];
+  r.boxD0 = p.box.min[d]; r.boxD1 = p.box.max[d];
+  return r;
+}
+
+// t with height h0 + t ad in [0, len] (h0 the height at t = 0).
+inline Iv raySlab(double h0, double invAd, double len) {
+  if (invAd == 0) return (h0 >= 0 && h0 <= len) ? kAll : Iv{};
+  double t0 = -h0 * invAd, t1 = (len - h0) * invAd;
+  if (t0 > t1) std::swap(t0, t1);
+  return {t0, t1};
+}
+
+// The chord of ray (u, v) with a frustum piece: lineFrustum in the family frame.
+[[gnu::always_inline]] inline Iv rayFrustum(const RayPiece& p, double u, double v) {
+  const double du = u - p.bu, dv = v - p.bv, dd = -p.bd;
+  const double h0 = du * p.au + dv * p.av + dd * p.ad;
+  const Iv slab = raySlab(h0, p.invAd, p.len);
+  if (slab.empty()) return slab;
+  const double R0 = p.r0 + p.k * h0;
+  const double A = p.A, B = (dd - p.ad * h0) - R0 * p.Rk;
+  const double C = (du * du + dv * dv + dd * dd - h0 * h0) - R0 * R0;
+  if (std::abs(A) < 1e-14) {
+    if (std::abs(B) < 1e-14) return C <= 0 ? slab : Iv{};
+    const double t = -C / (2 * B);
+    return meet(slab, B > 0 ? Iv{-kInf, t} : Iv{t, kInf});
+  }
+  const double disc = B * B - A * C;
+  if (A > 0) {
+    if (disc < 0) return {};
+    const double s = std::sqrt(disc);
+    return meet(slab, {(-B - s) * p.invA, (-B + s) * p.invA});
+  }
+  if (disc < 0) return slab;
+  const double s = std::sqrt(disc);
+  double t1 = (-B + s) * p.invA, t2 = (-B - s) * p.invA;
+  if (t1 > t2) std::swap(t1, t2);
+  const Iv lo = meet(slab, {-kInf, t1}), hi = meet(slab, {t2, kInf});
+  if (lo.empty()) return hi;
+  if (hi.empty()) return lo;
+  return (lo.hi - lo.lo) >= (hi.hi - hi.lo) ? lo : hi;
+}
+
+// The chord of ray (u, v) with any piece (o: the ray's point at t = 0, for the general pieces).
+[[gnu::always_inline]] inline Iv rayPieceInterval(const RayPiece& p, double u, double v, const Vec3& o, const Vec3& e) {
+  switch (p.kind) {
+  case Piece::Frustum: return rayFrustum(p, u, v);
+  case Piece::SphereSlab: {
+    const double du = u - p.bu, dv = v - p.bv, disc = p.r0 * p.r0 - du * du - dv * dv;
+    if (disc < 0) return {};
+    const double s = std::sqrt(disc);
+    const double h0 = (u - p.su) * p.au + (v - p.sv) * p.av - p.sd * p.ad;
+    return meet(Iv{p.bd - s, p.bd + s}, raySlab(h0, p.invAd, p.slabLen));
+  }
+  default: return pieceInterval(*p.piece, o, e);
+  }
+}
+
+// The u range of row v that can meet the piece: the row's section of the shadow of the piece's
+// bounding capsule (the projected axis segment grown by its radius), clipped to the piece's box.
+// A superset of the rays that meet the piece; the chords decide.
+inline bool rowRange(const RayPiece& p, double v, double& lo, double& hi) {
+  if (v < p.boxV0 || v > p.boxV1) return false;
+  lo = kInf;
+  hi = -kInf;
+  const double R = p.capR;
+  auto disc = [&](double cu, double cv) {
+    const double dv = v - cv, w2 = R * R - dv * dv;
+    if (w2 < 0) return;
+    const double w = std::sqrt(w2);
+    lo = std::min(lo, cu - w);
+    hi = std::max(hi, cu + w);
+  };
+  disc(p.pu0, p.pv0);
+  disc(p.pu1, p.pv1);
+  const double wu = p.pu1 - p.pu0, wv = p.pv1 - p.pv0, L2 = wu * wu + wv * wv;
+  if (L2 > 1e-18) {
+    // 0 <= (x - P0).w <= L2 and |(x - P0) x w| <= R |w|, both linear in u along the row.
+    double a = -kInf, b = kInf;
+    auto clip = [&](double alpha, double beta, double l, double h) { // l <= alpha u + beta <= h
+      if (alpha == 0) {
+        if (beta < l || beta > h) a = kInf, b = -kInf;
+        return;
+      }
+      double x0 = (l - beta) / alpha, x1 = (h - beta) / alpha;
+      if (x0 > x1) std::swap(x0, x1);
+      a = std::max(a, x0);
+      b = std::min(b, x1);
+    };
+    const double dv = v - p.pv0, Rl = R * std::sqrt(L2);
+    clip(wu, dv * wv - p.pu0 * wu, 0, L2);
+    clip(wv, -p.pu0 * wv - dv * wu, -Rl, Rl);
+    if (a <= b) {
+      lo = std::min(lo, a);
+      hi = std::max(hi, b);
+    }
+  }
+  const double eps = 1e-9 * (1 + R);
+  lo = std::max(lo - eps, p.boxU0);
+  hi = std::min(hi + eps, p.boxU1);
+  return lo <= hi;
+}
+
+// Stores the hits in the caller's buffer.
+struct HitSink {
+  DexelHit* out;
+  size_t capacity;
+  [[gnu::always_inline]] void operator()(DexelQueryResult& res, const Vec3& centre, const Vec3& mid, double depth, bool holder, int d) {
+    if (res.count < capacity) out[res.count++] = DexelHit{centre, mid, depth, holder, uint8_t(d)};
+    else res.truncated = true;
+  }
+};
+
+// Accumulates eqs. 9-11's sums per portion.
+struct SumSink {
+  Vec3 centres[2];
+  Vec3 force[2] = {Vec3::Zero(), Vec3::Zero()};
+  Vec3 moment[2] = {Vec3::Zero(), Vec3::Zero()};
+  double depth[2] = {0, 0};
+  size_t hits[2] = {0, 0};
+  [[gnu::always_inline]] void operator()(DexelQueryResult&, const Vec3& centre, const Vec3& mid, double dz, bool holder, int) {
+    const int k = holder ? 0 : 1;
+    const Vec3 dir = centres[k] - mid;
+    const double n = dir.norm();
+    if (!(n > 0)) return;
+    const Vec3 f = (dz / n) * dir;
+    force[k] += f;
+    moment[k] += centre.cross(f);
+    depth[k] += dz;
+    ++hits[k];
+  }
+};
+
+} // namespace
+
+template <class Sink>
+Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3& axis, int stride, Sink sink,
+                                   DexelQueryResult& resOut) const noexcept {
   if (stride < 1) stride = 1;
   const double an = axis.norm();
-  if (!ref.allFinite() || !axis.allFinite() || !(an > 0)) return res;
+  if (!ref.allFinite() || !axis.allFinite() || !(an > 0)) return sink;
+  DexelQueryResult res = resOut; // accumulated locally, stored at the end
   const Vec3 a = axis / an;
   const Vec3 tip = ref - tool.referenceHeight() * a;
   BodySegment segs[kMaxBodySegments];
   const int ns = tool.bodySegmentsInto(segs);
-  Piece body[kMaxBodySegments], cut[2];
-  Box3 all;
-  for (int k = 0; k < ns; ++k) {
-    body[k] = frustumPiece(tip + segs[k].s0 * a, a, segs[k].s1 - segs[k].s0, segs[k].r0, segs[k].r1);
-    all.extend(body[k].box.min);
-    all.extend(body[k].box.max);
-  }
-  const int nc = cutterPieces(tool, tip, a, cut);
-  for (int k = 0; k < nc; ++k) {
-    all.extend(cut[k].box.min);
-    all.extend(cut[k].box.max);
-  }
-  auto emit = [&](const Vec3& centre, const Vec3& mid, double depth, bool holder, int d) {
-    ++res.found;
-    if (holder) {
-      res.bodyHit = true;
-      res.bodyDepthMax = std::max(res.bodyDepthMax, depth);
-    } else {
-      res.cutterHit = true;
-      res.cutterDepthMax = std::max(res.cutterDepthMax, depth);
-    }
-    if (res.count < capacity) out[res.count++] = DexelHit{centre, mid, depth, holder, uint8_t(d)};
-    else res.truncated = true;
-  };
+  // Pieces 0..ns-1: body (stacked along the axis); ns..np-1: the cutter (a convex union).
+  constexpr int kMaxPieces = kMaxBodySegments + 2;
+  Piece pieces[kMaxPieces];
+  for (int k = 0; k < ns; ++k)
+    pieces[k] = frustumPiece(tip + segs[k].s0 * a, a, segs[k].s1 - segs[k].s0, segs[k].r0, segs[k].r1);
+  const int nc = cutterPieces(tool, tip, a, pieces + ns);
+  const int np = ns + nc;
+  RayPiece rp[kMaxPieces];
+  int lo[kMaxPieces], hi[kMaxPieces], act[kMaxPieces];
+  Iv ivs[kMaxBodySegments];
   for (int d = 0; d < 3; ++d) {
     const Family& f = m_fam[d];
     if (f.nu == 0) continue;
+    const int ku = (d + 1) % 3, kv = (d + 2) % 3;
     Vec3 e = Vec3::Zero();
     e[d] = 1;
-    const int ku = (d + 1) % 3, kv = (d + 2) % 3;
-    // Pieces 0..ns-1: body; ns..ns+nc-1: cutter.
-    const Piece* pieces[kMaxBodySegments + 2];
-    for (int k = 0; k < ns; ++k) pieces[k] = &body[k];
-    for (int k = 0; k < nc; ++k) pieces[ns + k] = &cut[k];
-    const int np = ns + nc;
-    auto tileFn = [&](double uLo, double uHi, double vLo, double vHi, double t0, double t1) {
-      uint32_t m = 0;
+    double vMin = kInf, vMax = -kInf;
+    for (int k = 0; k < np; ++k) {
+      rp[k] = rayPiece(pieces[k], d);
+      vMin = std::min(vMin, rp[k].boxV0);
+      vMax = std::max(vMax, rp[k].boxV1);
+    }
+    int j0 = std::max(0, int(std::ceil((vMin - f.v0) / m_h - 0.5)));
+    const int j1 = std::min(f.nv - 1, int(std::floor((vMax - f.v0) / m_h - 0.5)));
+    j0 = (j0 + stride - 1) / stride * stride;
+    for (int j = j0; j <= j1; j += stride) {
+      const double v = f.v0 + (j + 0.5) * m_h;
+      int nBody = 0, nAct = 0; // act[0..nBody): body pieces of this row, act[nBody..nAct): cutter pieces
+      int ia = f.nu, ib = -1;
+      double dLo = kInf, dHi = -kInf;
+      const DexelSegment* tileRow = f.tiles.data() + size_t(j / kTile) * size_t(f.tilesU);
       for (int k = 0; k < np; ++k) {
-        const Box3& b = pieces[k]->box;
-        if (b.max[ku] < uLo || b.min[ku] > uHi || b.max[kv] < vLo || b.min[kv] > vHi || b.max[d] < t0 || b.min[d] > t1)
+        double ulo, uhi;
+        if (!rowRange(rp[k], v, ulo, uhi)) continue;
+        int i0 = std::max(0, int(std::ceil((ulo - f.u0) / m_h - 0.5)));
+        const int i1 = std::min(f.nu - 1, int(std::floor((uhi - f.u0) / m_h - 0.5)));
+        i0 = (i0 + stride - 1) / stride * stride;
+        if (i0 > i1) continue;
+        // Keep the piece only where some tile of its range has material along its extent.
+        bool near = false;
+        for (int t = i0 / kTile; t <= i1 / kTile && !near; ++t)
+          near = double(tileRow[t].t1) >= rp[k].boxD0 && double(tileRow[t].t0) <= rp[k].boxD1;
+        if (!near) continue;
+        act[nAct] = k;
+        lo[nAct] = i0;
+        hi[nAct] = i1;
+        ++nAct;
+        nBody += k < ns;
+        ia = std::min(ia, i0);
+        ib = std::max(ib, i1);
+        dLo = std::min(dLo, rp[k].boxD0);
+        dHi = std::max(dHi, rp[k].boxD1);
+      }
+      if (nAct == 0) continue;
+      const Ray* rowRays = f.rays.data() + size_t(j) * size_t(f.nu);
+      for (int i = ia; i <= ib; i += stride) {
+        const DexelSegment& tile = tileRow[i / kTile];
+        if (!(double(tile.t1) >= dLo && double(tile.t0) <= dHi)) { // no material near the tool in this tile
+          const int next = ((i / kTile + 1) * kTile + stride - 1) / stride * stride;
+          i = next - stride;
           continue;
-        m |= 1u << k;
-      }
-      return m;
-    };
-    Iv ivs[kMaxBodySegments];
-    forRaysIn(d, all, tileFn, [&](int i, int j, const Ray& r, uint32_t mask) {
-      const Vec3 o = rayPoint(d, i, j, 0);
-      const double mlo = f.pool[r.first].t0, mhi = f.pool[r.first + r.count - 1].t1;
-      // Pieces whose box holds this ray and reaches its material.
-      uint32_t live = 0;
-      for (int k = 0; k < np; ++k) {
-        if (!(mask >> k & 1u)) continue;
-        const Box3& b = pieces[k]->box;
-        if (o[ku] < b.min[ku] || o[ku] > b.max[ku] || o[kv] < b.min[kv] || o[kv] > b.max[kv]) continue;
-        if (b.max[d] < mlo || b.min[d] > mhi) continue;
-        bool near = r.count == 1;
-        for (uint32_t s = 0; s < r.count && !near; ++s) {
-          const DexelSegment& g = f.pool[r.first + s];
-          near = double(g.t1) >= b.min[d] && double(g.t0) <= b.max[d];
         }
-        if (near) live |= 1u << k;
-      }
-      if (!live) return;
-      ++res.raysVisited;
-      // Body: one interval per piece, merged (pieces are stacked along the axis).
-      int ni = 0;
-      for (int k = 0; k < ns; ++k) {
-        if (!(live >> k & 1u)) continue;
-        const Iv iv = pieceInterval(body[k], o, e);
-        if (iv.empty() || !(iv.hi > iv.lo)) continue;
-        int at = ni++;
-        while (at > 0 && ivs[at - 1].lo > iv.lo) {
-          ivs[at] = ivs[at - 1];
-          --at;
+        const Ray& r = rowRays[i];
+        if (r.count == 0) continue;
+        const DexelSegment* sg = f.pool.data() + r.first;
+        const double mlo = sg[0].t0, mhi = sg[r.count - 1].t1;
+        if (mhi < dLo || mlo > dHi) continue;
+        const double u = f.u0 + (i + 0.5) * m_h;
+        Vec3 o;
+        o[d] = 0;
+        o[ku] = u;
+        o[kv] = v;
+        bool tested = false;
+        int ni = 0;
+        for (int q = 0; q < nBody; ++q) {
+          const RayPiece& pc = rp[act[q]];
+          if (i < lo[q] || i > hi[q] || pc.boxD1 < mlo || pc.boxD0 > mhi) continue;
+          tested = true;
+          const Iv iv = rayPieceInterval(pc, u, v, o, e);
+          if (!(iv.hi > iv.lo)) continue;
+          int at = ni++;
+          while (at > 0 && ivs[at - 1].lo > iv.lo) {
+            ivs[at] = ivs[at - 1];
+            --at;
+          }
+          ivs[at] = iv;
         }
-        ivs[at] = iv;
-      }
-      int nm = 0;
-      for (int k = 0; k < ni; ++k) {
-        if (nm > 0 && ivs[k].lo <= ivs[nm - 1].hi) ivs[nm - 1].hi = std::max(ivs[nm - 1].hi, ivs[k].hi);
-        else ivs[nm++] = ivs[k];
-      }
-      Iv civ;
-      for (int k = 0; k < nc; ++k)
-        if (live >> (ns + k) & 1u) civ = hull(civ, pieceInterval(cut[k], o, e));
-      if (nm == 0 && civ.empty()) return;
-      for (uint32_t s = 0; s < r.count; ++s) {
-        const DexelSegment& seg = f.pool[r.first + s];
-        const double s0 = seg.t0, s1 = seg.t1;
-        const Vec3 centre = o + 0.5 * (s0 + s1) * e;
-        for (int k = 0; k < nm; ++k) {
-          const double lo = std::max(s0, ivs[k].lo), hi = std::min(s1, ivs[k].hi);
-          if (hi > lo) emit(centre, o + 0.5 * (lo + hi) * e, hi - lo, true, d);
+        Iv civ;
+        for (int q = nBody; q < nAct; ++q) {
+          const RayPiece& pc = rp[act[q]];
+          if (i < lo[q] || i > hi[q] || pc.boxD1 < mlo || pc.boxD0 > mhi) continue;
+          tested = true;
+          civ = hull(civ, rayPieceInterval(pc, u, v, o, e));
         }
-        if (!civ.empty()) {
-          const double lo = std::max(s0, civ.lo), hi = std::min(s1, civ.hi);
-          if (hi > lo) emit(centre, o + 0.5 * (lo + hi) * e, hi - lo, false, d);
+        res.raysVisited += tested;
+        if (ni == 0 && civ.empty()) continue;
+        int nm = 0;
+        for (int k = 0; k < ni; ++k) {
+          // Stacked pieces meet at a shared end plane: chords that touch there to rounding
+          // (kMergeGap) are one element.
+          if (nm > 0 && ivs[k].lo <= ivs[nm - 1].hi + kMergeGap) ivs[nm - 1].hi = std::max(ivs[nm - 1].hi, ivs[k].hi);
+          else ivs[nm++] = ivs[k];
+        }
+        for (uint32_t s = 0; s < r.count; ++s) {
+          const double s0 = sg[s].t0, s1 = sg[s].t1;
+          if (s1 < dLo) continue;
+          if (s0 > dHi) break;
+          auto emit = [&](double l, double h, bool holder) {
+            Vec3 centre = o, mid = o;
+            centre[d] = 0.5 * (s0 + s1);
+            mid[d] = 0.5 * (l + h);
+            const double depth = h - l;
+            ++res.found;
+            if (holder) {
+              res.bodyHit = true;
+              res.bodyDepthMax = std::max(res.bodyDepthMax, depth);
+            } else {
+              res.cutterHit = true;
+              res.cutterDepthMax = std::max(res.cutterDepthMax, depth);
+            }
+            sink(res, centre, mid, depth, holder, d);
+          };
+          for (int k = 0; k < nm; ++k) {
+            const double l = std::max(s0, ivs[k].lo), h = std::min(s1, ivs[k].hi);
+            if (h > l) emit(l, h, true);
+          }
+          if (!civ.empty()) {
+            const double l = std::max(s0, civ.lo), h = std::min(s1, civ.hi);
+            if (h > l) emit(l, h, false);
+          }
         }
       }
-    }, stride);
+    }
   }
+  resOut = res;
+  return sink;
+}
+
+DexelQueryResult DexelVolume::interference(const Tool& tool, const Vec3& ref, const Vec3& axis, DexelHit* out,
+                                           size_t capacity, int stride) const noexcept {
+  DexelQueryResult res;
+  interferenceImpl(tool, ref, axis, stride, HitSink{out, out ? capacity : 0}, res);
   return res;
+}
+
+DexelForceSums DexelVolume::interferenceSums(const Tool& tool, const Vec3& ref, const Vec3& axis,
+                                             int stride) const noexcept {
+  DexelForceSums s;
+  if (!(axis.norm() > 0) || !axis.allFinite() || !ref.allFinite()) return s;
+  const PortionCentres c = portionCentres(tool, ref, axis);
+  const SumSink sink = interferenceImpl(tool, ref, axis, stride, SumSink{{c.holder, c.cutter}}, s.query);
+  for (int k = 0; k < 2; ++k) {
+    s.force[k] = sink.force[k];
+    s.moment[k] = sink.moment[k];
+    s.depth[k] = sink.depth[k];
+    s.hits[k] = sink.hits[k];
+  }
+  return s;
+}
+
+Vec3 DexelForceSums::torqueAbout(const Vec3& pivot) const {
+  return (moment[0] + moment[1]) - pivot.cross(force[0] + force[1]);
 }
 
 // ==================================================================== removal

@@ -30,10 +30,16 @@
 // (the whole material segment, as force_torque.h reads the seed's P_Dj; for a long segment it
 // lies far from the contact, and the torque of eq. 11 with it differs from the moment taken at
 // the mid point) and the mid point of the intersected part — the DexelContact of
-// haptics/force_torque.h (eqs. 9-11). The rays visited are restricted by each tool piece's
-// axis-aligned bounds (shank, each holder, the cutter's parts), tested against tiles of 8 x 8 rays
-// that keep the range of their material along the rays, then against each ray. The query is
-// const, allocates nothing, and writes at most `capacity` hits (truncated reports the rest).
+// haptics/force_torque.h (eqs. 9-11). Body chords of stacked pieces that touch (within 1e-9 mm)
+// are one element. Traversal, per family and per row of rays: each tool piece (shank, each
+// holder, the cutter's parts) gives the row's range of rays from the shadow of its bounding
+// capsule (the projected axis segment grown by its radius, in closed form), kept only where a
+// tile of 8 x 8 rays has material along the piece's extent; each ray in range then gets the
+// piece's chord in closed form (a quadratic for cylinders, cones and the ball; the bull-nose
+// torus by a 1D search). The cost is about one chord per ray in the tool's shadow near material
+// (not per ray of a bounding box). The query is const, allocates nothing, and writes at most
+// `capacity` hits (truncated reports the rest). interferenceSums() walks the same elements and
+// accumulates the force model's sums instead of a list (DexelForceSums).
 //
 // Removal (removeSweep()): the material swept by the cutting portion between two postures.
 //   ball-end: exact for the fixed axis: the cutter (ball + flank cylinder up to the flute top) is
@@ -93,6 +99,23 @@ struct DexelQueryResult {
   size_t raysVisited = 0;    // rays tested exactly (inside a piece's bounds, near its material)
 };
 
+// The sums eqs. 9-13 need, accumulated over the intersected dexel elements without a list: per
+// portion ([0] holder portion = shank + holders with clearance, [1] cutting portion), with u_j the
+// unit vector from the element's P_D,mid toward its portion's centre (eq. 10, portionCentres()):
+//   force[k]  = sum dz_j u_j,   moment[k] = sum P_Dj x (dz_j u_j),   depth[k] = sum dz_j.
+// With eq. 9's coefficient c = kD A + k0D, the total force is c (force[0] + force[1]) and the
+// torque about a pivot c torqueAbout(pivot) — exactly haptics/force_torque.h's sums over the
+// same hits (elements whose mid point is a portion's centre are skipped there and here).
+struct DexelForceSums {
+  DexelQueryResult query; // found, bodyHit, ... as interference() (count 0: no hits stored)
+  Vec3 force[2] = {Vec3::Zero(), Vec3::Zero()};
+  Vec3 moment[2] = {Vec3::Zero(), Vec3::Zero()};
+  double depth[2] = {0, 0};
+  size_t hits[2] = {0, 0};
+  // sum over both portions of (P_Dj - pivot) x (dz_j u_j).
+  Vec3 torqueAbout(const Vec3& pivot) const;
+};
+
 // The geometric centres of the two portions (eq. 10): the holder portion is the shank plus
 // holders (s from the flute top to the top of the last holder), the cutter portion the cutting
 // part (s from 0 to the flute length), both on the axis.
@@ -141,6 +164,9 @@ public:
   // then stands for stride^2 rays' cross-section, so scale eq. 9's coefficients by stride^2).
   DexelQueryResult interference(const Tool& tool, const Vec3& ref, const Vec3& axis, DexelHit* out,
                                 size_t capacity, int stride = 1) const noexcept;
+  // The same elements as interference(), summed for the force model instead of listed (no
+  // buffer, no truncation; the servo loop's query).
+  DexelForceSums interferenceSums(const Tool& tool, const Vec3& ref, const Vec3& axis, int stride = 1) const noexcept;
 
   // Removes the material swept by the cutting portion moving from posture (ref0, axis0) to
   // (ref1, axis1) (see the file comment for exactness and `toleranceMm`). Returns the volume
@@ -175,6 +201,9 @@ private:
   void refreshTiles(int d);
   void compact(Family& f);
   int familyCount() const;
+  template <class Sink>
+  Sink interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3& axis, int stride, Sink sink,
+                        DexelQueryResult& res) const noexcept;
   template <class TileFn, class RayFn>
   void forRaysIn(int d, const Box3& box, TileFn&& tileFn, RayFn&& rayFn, int stride = 1) const;
   double subtractRay(int d, size_t rayIndex, double t0, double t1);
