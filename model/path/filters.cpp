@@ -345,25 +345,73 @@ struct Runner {
     }
   }
 
-  void limitAxisChange(std::vector<Pass>& passes, const FilterStep& s) {
-    const double lim = s.num("max_deg_per_mm", 10);
-    size_t left = 0;
-    for (Pass& p : passes) {
-      Pass prop = p;
-      for (size_t i = 1; i < p.size(); ++i) {
-        if ((p[i].flags | p[i - 1].flags) & kFlagRapid) continue;
-        const double allowed = lim * (p[i].position - p[i - 1].position).norm();
-        const double th = turnDeg(prop[i - 1].axis, p[i].axis);
-        if (th > allowed) prop[i].axis = slerpAxis(prop[i - 1].axis, p[i].axis, allowed / th);
+  // One sweep of the rate limit along a pass in direction dir (+1 forward, -1 backward): each
+  // posture is turned toward its neighbour behind it (already limited) until the turn per mm is
+  // within lim, and the turn is kept only when the posture and its segments to both neighbours
+  // are free (checked as it goes, so the next posture limits against the axis actually kept).
+  void limitSweep(Pass& p, double lim, int dir) {
+    const long n = long(p.size());
+    for (long k = 1; k < n; ++k) {
+      const long i = dir > 0 ? k : n - 1 - k, j = i - dir, next = i + dir;
+      if ((p[size_t(i)].flags | p[size_t(j)].flags) & kFlagRapid) continue;
+      const double allowed = lim * (p[size_t(i)].position - p[size_t(j)].position).norm();
+      const double th = turnDeg(p[size_t(j)].axis, p[size_t(i)].axis);
+      if (!(th > allowed)) continue;
+      Posture q = p[size_t(i)];
+      q.axis = slerpAxis(p[size_t(j)].axis, p[size_t(i)].axis, allowed / th);
+      const bool ok = !ck || (ck->postureFree(q) && ck->segmentFree(p[size_t(j)], q) &&
+                              (next < 0 || next >= n || ck->segmentFree(q, p[size_t(next)])));
+      if (!ok) {
+        ++rep->rejected;
+        continue;
       }
-      p = guardModify(p, prop);
-      for (size_t i = 1; i < p.size(); ++i) {
-        if ((p[i].flags | p[i - 1].flags) & kFlagRapid) continue;
-        if (turnDeg(p[i - 1].axis, p[i].axis) > lim * (p[i].position - p[i - 1].position).norm() + 1e-9) ++left;
-      }
+      p[size_t(i)] = q;
     }
-    rep->note = left ? std::to_string(left) + " segments still over the limit (the guard kept their axes)"
-                     : "every segment within the limit";
+  }
+
+  // Forward, then backward, so that a turn the guard pins at one posture is spread over the
+  // postures before it as well as after. A segment still over the limit by a turn above split_deg
+  // (the free axes jump there: the holder would swing through a large angle at the surface)
+  // splits the pass, so the machine lifts off, turns clear of the part and comes back.
+  void limitAxisChange(std::vector<Pass>& passes, const FilterStep& s) {
+    const double lim = s.num("max_deg_per_mm", 10), splitDeg = s.num("split_deg", 20);
+    size_t left = 0, splits = 0;
+    std::vector<Pass> out;
+    for (Pass& p : passes) {
+      const Pass orig = p;
+      limitSweep(p, lim, +1);
+      limitSweep(p, lim, -1);
+      for (size_t i = 0; i < p.size(); ++i) {
+        if (samePose(orig[i], p[i])) continue;
+        ++rep->changed;
+        rep->maxTurnDeg = std::max(rep->maxTurnDeg, turnDeg(p[i].axis, orig[i].axis));
+      }
+      Pass cur;
+      for (size_t i = 0; i < p.size(); ++i) {
+        if (i > 0 && !((p[i].flags | p[i - 1].flags) & kFlagRapid)) {
+          const double th = turnDeg(p[i - 1].axis, p[i].axis);
+          if (th > lim * (p[i].position - p[i - 1].position).norm() + 1e-9) {
+            ++left;
+            if (splitDeg > 0 && th > splitDeg) {
+              out.push_back(std::move(cur));
+              cur.clear();
+              ++splits;
+            }
+          }
+        }
+        cur.push_back(p[i]);
+      }
+      if (!cur.empty()) out.push_back(std::move(cur));
+    }
+    passes = std::move(out);
+    std::string note = left ? std::to_string(left) + " segments still over the limit (the guard kept their axes)"
+                            : "every segment within the limit";
+    if (splits) {
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "; %zu passes split at turns over %g deg", splits, splitDeg);
+      note += buf;
+    }
+    rep->note = note;
   }
 
   void reorder(std::vector<Pass>& passes, const FilterStep& s) {
@@ -524,7 +572,8 @@ const std::vector<FilterStepInfo>& filterCatalogue() {
     c.push_back({"resample", "resample to a chord tolerance and a maximum step",
                  {num("chord", 0.005, 0), num("angle_deg", 0.5, 0), num("max_step", 1, 1e-4)}, false});
     c.push_back({"interpolate_axes", "interpolate axes of interpolated postures between recorded ones", {}, false});
-    c.push_back({"limit_axis_change", "limit the axis change per mm of travel", {num("max_deg_per_mm", 10, 1e-6)}, false});
+    c.push_back({"limit_axis_change", "limit the axis change per mm of travel; split a pass where a larger turn remains",
+                 {num("max_deg_per_mm", 10, 1e-6), num("split_deg", 20, 0)}, false});
     c.push_back({"reorder", "reorder passes nearest-neighbour first", {num("reverse", 1, 0, 1)}, false});
     FilterParamInfo mode;
     mode.key = "mode";

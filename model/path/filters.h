@@ -29,8 +29,12 @@
 //   interpolate_axes                                 postures flagged interpolated get the axis
 //                                                    slerped by arc length between the recorded
 //                                                    ones around them (seed 000 §5.3 roughing)
-//   limit_axis_change max_deg_per_mm=10              turn axes toward their neighbours until the
-//                                                    change per mm of travel is within the limit
+//   limit_axis_change max_deg_per_mm=10              turn axes toward their neighbours (forward,
+//                     split_deg=20                   then backward) until the change per mm of
+//                                                    travel is within the limit; where the guard
+//                                                    keeps a larger turn than split_deg, the pass
+//                                                    splits (lift off, turn clear, come back;
+//                                                    split_deg=0: never)
 //   reorder     reverse=1                            passes in nearest-neighbour order (a pass may
 //                                                    be reversed when reverse=1)
 //   link        mode=axis|safe retract=5 safe_z=nan  join passes into one: retract along the axis

@@ -299,6 +299,40 @@ TEST(Filters, LimitAxisChange) {
   EXPECT_NEAR(rad2deg(axisAngle(r.path.postures[10].axis, Vec3::UnitZ())), 30.0, 1e-9);
 }
 
+// A beam over the path: the shank clears it tilted 40 degrees to either side, not upright. The
+// pass flips from one side to the other between two postures 1 mm apart; no turn toward the
+// neighbour is free (it swings the shank through the beam), so the guard keeps the flip, and the
+// pass splits there (lift off, turn clear of the part, come back) unless split_deg is 0.
+TEST(Filters, LimitAxisChangeSplitsAPassWhereTheGuardKeepsALargeTurn) {
+  CollisionScene scene;
+  scene.part = PartModel::build(makeBox(Vec3(-10, -20, -5), Vec3(30, 20, 0)));
+  scene.fixtures.push_back(PartModel::build(makeBox(Vec3(-10, -3, 20), Vec3(30, 3, 25))));
+  const Tool tool = parseToolSpec("ball:d=6,flute=12,shank=40,clearance=0.2");
+  ToolPath tp = straightPath(11, 1.0);
+  for (size_t i = 0; i < tp.postures.size(); ++i) {
+    tp.postures[i].position.z() = tool.radius() + 1e-3;
+    tp.postures[i].axis = hc::test::tiltAxis(40, i < 5 ? 90 : 270);
+  }
+  FilterContext ctx;
+  ctx.scene = &scene;
+  ctx.tool = &tool;
+  const PathChecker ck(scene, tool, ctx.check);
+  for (const Posture& q : tp.postures) ASSERT_TRUE(ck.postureFree(q));
+  Posture upright = tp.postures[4];
+  upright.axis = Vec3::UnitZ();
+  ASSERT_FALSE(ck.postureFree(upright)) << "the beam must stop the upright shank";
+
+  const FilterResult r = run1(tp, step("limit_axis_change", {{"max_deg_per_mm", 5}}), ctx);
+  ASSERT_EQ(r.path.postures.size(), tp.postures.size());
+  ASSERT_EQ(r.path.passStarts.size(), 2u);
+  EXPECT_EQ(r.path.passStarts[1], 5u);
+  EXPECT_NE(r.steps[0].note.find("1 passes split"), std::string::npos) << r.steps[0].note;
+  for (const Posture& q : r.path.postures) EXPECT_TRUE(ck.postureFree(q));
+  const FilterResult keep = run1(tp, step("limit_axis_change", {{"max_deg_per_mm", 5}, {"split_deg", 0}}), ctx);
+  EXPECT_LE(keep.path.passStarts.size(), 1u);
+  EXPECT_NE(keep.steps[0].note.find("still over the limit"), std::string::npos) << keep.steps[0].note;
+}
+
 TEST(Filters, ReorderAndLinkPasses) {
   // Pass A runs x 0..10 at y = 0, pass B x 0..10 at y = 20, pass C x 10..0 at y = 10: nearest
   // order is A, C, B with B reversed.
