@@ -3,6 +3,8 @@
 #include "model/core/error.h"
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <limits>
 
 namespace hc {
 
@@ -126,7 +128,35 @@ inline double coreDistance(const Reach& r, const Vec3& p, Vec3* q) {
   return (p - foot).norm();
 }
 
-inline Vec3 corner(const float* v, int i) { return Vec3(v[3 * i], v[3 * i + 1], v[3 * i + 2]); }
+// 16-bit coordinates in a leaf box: lo + q (hi - lo) / 65535 per axis, the same arithmetic
+// when building and when testing.
+struct Quantiser {
+  double lo[3], step[3];
+  explicit Quantiser(const float* l, const float* h) {
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = l[a];
+      step[a] = (double(h[a]) - double(l[a])) / 65535.0;
+    }
+  }
+  uint16_t quantise(double v, int a) const {
+    if (!(step[a] > 0)) return 0;
+    return uint16_t(std::clamp(std::lround((v - lo[a]) / step[a]), 0l, 65535l));
+  }
+  Vec3 point(const uint16_t* q) const {
+    return Vec3(lo[0] + q[0] * step[0], lo[1] + q[1] * step[1], lo[2] + q[2] * step[2]);
+  }
+};
+
+float roundUp(double v) {
+  float f = float(v);
+  if (double(f) < v) f = std::nextafter(f, std::numeric_limits<float>::infinity());
+  return f;
+}
+float roundDown(double v) {
+  float f = float(v);
+  if (double(f) > v) f = std::nextafter(f, -std::numeric_limits<float>::infinity());
+  return f;
+}
 
 // Margin [mm] for bounds computed in double from exact float data (their rounding only).
 constexpr double kSlack = 1e-9;
@@ -146,75 +176,111 @@ void TriangleMarker::build() {
   HC_ASSERT(mesh.triangleCount() < kMarkBit, "too many triangles for a TriangleMarker");
   const auto& tn = tree.nodes();
   const auto& prims = tree.primIndices();
-  // Triangles under each tree node (children come after their parent: one backward pass).
-  std::vector<uint32_t> under(tn.size());
-  for (size_t i = tn.size(); i-- > 0;)
-    under[i] = tn[i].count != 0 ? tn[i].count : under[tn[i].first] + under[tn[i].first + 1];
-
-  m_nodes.reserve(prims.size() / (kLeafTriangles / 2) + 2);
-  m_tris.reserve(prims.size());
-  double dev = 0;
-  auto appendLeafTriangles = [&](uint32_t t) {
-    // Depth-first over the (small) tree subtree: its leaves' triangles in order.
-    uint32_t stack[128];
-    int sp = 0;
-    stack[sp++] = t;
-    while (sp > 0) {
-      const KdopTree::Node& nd = tn[stack[--sp]];
-      if (nd.count == 0) {
-        stack[sp++] = nd.first + 1;
-        stack[sp++] = nd.first;
+  // The triangles in depth-first order (left first), so each subtree's are one run, and each
+  // tree node's run.
+  std::vector<uint32_t> runBegin(tn.size()), runEnd(tn.size());
+  m_ids.reserve(prims.size());
+  {
+    struct Visit {
+      uint32_t node;
+      bool done;
+    };
+    std::vector<Visit> st{{0, false}};
+    while (!st.empty()) {
+      const Visit v = st.back();
+      st.pop_back();
+      const KdopTree::Node& nd = tn[v.node];
+      if (v.done) {
+        runEnd[v.node] = uint32_t(m_ids.size());
         continue;
       }
-      for (uint32_t j = nd.first; j < nd.first + nd.count; ++j) {
-        Tri tri;
-        tri.id = prims[j];
-        for (int c = 0; c < 3; ++c) {
-          const Vec3& v = mesh.corner(prims[j], c);
-          for (int a = 0; a < 3; ++a) tri.v[3 * c + a] = float(v[a]);
-          dev = std::max(dev, (v - corner(tri.v, c)).norm());
-        }
-        m_tris.push_back(tri);
+      runBegin[v.node] = uint32_t(m_ids.size());
+      if (nd.count != 0) {
+        m_ids.insert(m_ids.end(), prims.begin() + nd.first, prims.begin() + nd.first + nd.count);
+        runEnd[v.node] = uint32_t(m_ids.size());
+        continue;
       }
+      st.push_back({v.node, true});
+      st.push_back({nd.first + 1, false});
+      st.push_back({nd.first, false});
     }
-  };
+  }
 
-  // Pre-order, left first: each node's triangles are one contiguous run, and a left child's
-  // records follow its parent's closely.
+  // My nodes, pre-order, left first (a left child's record follows its parent's closely). A
+  // run of at most kLeafTriangles becomes a leaf; a tree leaf holding more (a tree from a cache
+  // of another build) is split in halves under boxes of their own.
+  constexpr uint32_t kNone = 0xffffffffu;
   struct Entry {
-    uint32_t tree, mine;
+    uint32_t tree, mine, begin, end; // tree = kNone: a half of a large tree leaf
   };
-  std::vector<Entry> stack;
-  stack.push_back({0, 0});
+  m_nodes.reserve(m_ids.size() / (kLeafTriangles / 2) + 2);
   m_nodes.emplace_back();
   m_nodeCount = 2; // the root alone in the first pair: every sibling pair is one block
-  node(0).parent = 0;
+  std::vector<Entry> stack{{0, 0, runBegin[0], runEnd[0]}};
+  std::vector<uint32_t> verts;
   while (!stack.empty()) {
     const Entry e = stack.back();
     stack.pop_back();
-    const float* s = tree.slabs(e.tree);
     Node& nd = node(e.mine);
-    for (int a = 0; a < 3; ++a) {
-      nd.lo[a] = s[2 * a];
-      nd.hi[a] = s[2 * a + 1];
+    nd.parent = e.mine == 0 ? 0 : nd.parent;
+    if (e.tree != kNone) {
+      const float* s = tree.slabs(e.tree);
+      for (int a = 0; a < 3; ++a) {
+        nd.lo[a] = s[2 * a];
+        nd.hi[a] = s[2 * a + 1];
+      }
+    } else {
+      double lo[3] = {kInf, kInf, kInf}, hi[3] = {-kInf, -kInf, -kInf};
+      for (uint32_t j = e.begin; j < e.end; ++j)
+        for (int c = 0; c < 3; ++c)
+          for (int a = 0; a < 3; ++a) {
+            lo[a] = std::min(lo[a], mesh.corner(m_ids[j], c)[a]);
+            hi[a] = std::max(hi[a], mesh.corner(m_ids[j], c)[a]);
+          }
+      for (int a = 0; a < 3; ++a) {
+        nd.lo[a] = roundDown(lo[a]);
+        nd.hi[a] = roundUp(hi[a]);
+      }
     }
-    if (const float* ns = tree.normalSlab(e.tree)) {
+    const float* ns = e.tree != kNone ? tree.normalSlab(e.tree) : nullptr;
+    if (ns) {
       for (int a = 0; a < 3; ++a) nd.n[a] = ns[a];
       nd.nlo = ns[3];
       nd.nhi = ns[4];
     } else { // the box's own z slab
       nd.n[0] = nd.n[1] = 0;
       nd.n[2] = 1;
-      nd.nlo = s[4];
-      nd.nhi = s[5];
+      nd.nlo = nd.lo[2];
+      nd.nhi = nd.hi[2];
     }
-    nd.begin = uint32_t(m_tris.size());
-    nd.end = nd.begin + under[e.tree];
-    const KdopTree::Node& t = tn[e.tree];
-    if (t.count != 0 || under[e.tree] <= kLeafTriangles) {
-      nd.child = kLeaf;
-      appendLeafTriangles(e.tree);
-      HC_ASSERT(m_tris.size() == nd.end, "triangle tree subtree counts");
+    nd.begin = e.begin;
+    nd.end = e.end;
+    nd.eps = 0;
+    if (e.end - e.begin <= kLeafTriangles) {
+      // The leaf's distinct corners, quantised in its box.
+      verts.clear();
+      for (uint32_t j = e.begin; j < e.end; ++j)
+        for (uint32_t v : mesh.triangles[m_ids[j]])
+          if (std::find(verts.begin(), verts.end(), v) == verts.end()) verts.push_back(v);
+      const Quantiser qz(nd.lo, nd.hi);
+      const size_t off = m_leaves.size();
+      HC_ASSERT(off < kLeafBit, "marker leaf data too large");
+      nd.child = kLeafBit | uint32_t(off);
+      m_leaves.push_back(uint8_t(verts.size()));
+      m_leaves.push_back(uint8_t(e.end - e.begin));
+      double dev = 0;
+      for (uint32_t v : verts) {
+        uint16_t q[3];
+        for (int a = 0; a < 3; ++a) q[a] = qz.quantise(mesh.vertices[v][a], a);
+        dev = std::max(dev, (qz.point(q) - mesh.vertices[v]).norm());
+        const size_t at = m_leaves.size();
+        m_leaves.resize(at + sizeof(q));
+        std::memcpy(&m_leaves[at], q, sizeof(q));
+      }
+      for (uint32_t j = e.begin; j < e.end; ++j)
+        for (uint32_t v : mesh.triangles[m_ids[j]])
+          m_leaves.push_back(uint8_t(std::find(verts.begin(), verts.end(), v) - verts.begin()));
+      nd.eps = roundUp(dev * (1.0 + 1e-6) + kSlack);
       continue;
     }
     const uint32_t c = m_nodeCount;
@@ -222,13 +288,24 @@ void TriangleMarker::build() {
     m_nodes.emplace_back();
     m_nodeCount += 2;
     node(c).parent = node(c + 1).parent = e.mine;
-    stack.push_back({t.first + 1, c + 1});
-    stack.push_back({t.first, c});
+    if (e.tree != kNone && tn[e.tree].count == 0) {
+      const uint32_t l = tn[e.tree].first, r = l + 1;
+      stack.push_back({r, c + 1, runBegin[r], runEnd[r]});
+      stack.push_back({l, c, runBegin[l], runEnd[l]});
+    } else {
+      const uint32_t mid = e.begin + (e.end - e.begin) / 2;
+      stack.push_back({kNone, c + 1, mid, e.end});
+      stack.push_back({kNone, c, e.begin, mid});
+    }
   }
+  m_leaves.shrink_to_fit();
   m_full.assign(m_nodeCount, 0);
-  m_position.assign(m_tris.size(), 0);
-  for (size_t j = 0; j < m_tris.size(); ++j) m_position[m_tris[j].id] = uint32_t(j);
-  m_eps = dev * (1.0 + 1e-6) + kSlack;
+  HC_ASSERT(m_ids.size() == mesh.triangleCount(), "triangle tree leaves do not cover the mesh once");
+  m_position.assign(m_ids.size(), kNone);
+  for (size_t j = 0; j < m_ids.size(); ++j) {
+    HC_ASSERT(m_position[m_ids[j]] == kNone, "triangle tree leaves list a triangle twice");
+    m_position[m_ids[j]] = uint32_t(j);
+  }
 }
 
 void TriangleMarker::setFull(uint32_t node) {
@@ -244,11 +321,11 @@ void TriangleMarker::setFull(uint32_t node) {
 
 void TriangleMarker::takeRange(uint32_t begin, uint32_t end, std::vector<uint32_t>& newly) {
   for (uint32_t j = begin; j < end; ++j) {
-    Tri& tri = m_tris[j];
-    if (tri.id & kMarkBit) continue;
-    m_marked[tri.id] = 1;
-    newly.push_back(tri.id);
-    tri.id |= kMarkBit;
+    const uint32_t id = m_ids[j];
+    if (id & kMarkBit) continue;
+    m_marked[id] = 1;
+    newly.push_back(id);
+    m_ids[j] = id | kMarkBit;
   }
 }
 
@@ -258,57 +335,52 @@ size_t TriangleMarker::mark(const Tool& tool, const Vec3& ref, const Vec3& axis,
   m_stats = Stats{};
   if (m_nodes.empty() || m_full[0]) return 0;
   const Reach r = makeReach(tool, ref, axis, tolerance);
-  const double T = r.reach, eps = m_eps;
+  const double T = r.reach;
   const TriMesh& mesh = m_part->mesh();
 
-  // Is the triangle at position j within reach? Float corners first (their distances are
-  // within eps of the exact ones: the distance to a set is 1-Lipschitz in each corner), the
-  // mesh's doubles only when a float answer lies within eps of the reach.
-  auto within = [&](const Tri& tri) {
-    const Vec3 w0 = corner(tri.v, 0), w1 = corner(tri.v, 1), w2 = corner(tri.v, 2);
-    const Vec3 cen = (w0 + w1 + w2) / 3.0;
-    const double rad =
-        std::sqrt(std::max({(w0 - cen).squaredNorm(), (w1 - cen).squaredNorm(), (w2 - cen).squaredNorm()}));
-    // Lower bounds over the triangle: the sdf at the centroid less the corners' reach (it is
-    // 1-Lipschitz), then its plane at the centroid, least at a corner (it is convex).
-    auto farFrom = [&](const Vec3& x, double radius) {
-      Vec3 q;
-      const double d = coreDistance(r, x, &q);
-      if (d - radius > T + eps) return true;
-      Vec3 g = x - q;
-      const double gn = g.norm();
-      if (!(gn > 1e-12)) return false;
-      g /= d < 0 ? -gn : gn;
-      return d + std::min({g.dot(w0 - x), g.dot(w1 - x), g.dot(w2 - x)}) > T + eps;
-    };
+  // The corners of the leaf being tested, with their core distance (squared for a ball).
+  Vec3 P[3 * kLeafTriangles];
+  double D[3 * kLeafTriangles];
+
+  // Is the triangle (corners P[i0], P[i1], P[i2], mesh triangle t) within reach? The quantised
+  // corners' distances are within eps of the exact ones (the distance to a set is 1-Lipschitz
+  // in each corner); the mesh's doubles decide only when a quantised answer lies within eps of
+  // the reach.
+  auto within = [&](int i0, int i1, int i2, uint32_t t, double eps) {
+    const Vec3 &w0 = P[i0], &w1 = P[i1], &w2 = P[i2];
     if (r.segment) {
       const double lo = T - eps;
-      if (lo >= 0) {
-        auto d2 = [&](const Vec3& p) {
-          const double t = std::clamp((p - r.f.c0).dot(r.f.a), 0.0, r.f.len);
-          return (p - (r.f.c0 + t * r.f.a)).squaredNorm();
-        };
-        if (std::min({d2(w0), d2(w1), d2(w2)}) <= lo * lo) return true;
-      }
-      if (farFrom(cen, rad)) return false;
-      ++m_stats.exact;
+      if (lo >= 0 && std::min({D[i0], D[i1], D[i2]}) <= lo * lo) return true;
+    } else if (std::min({D[i0], D[i1], D[i2]}) <= T - eps) {
+      return true;
+    }
+    // Lower bounds over the triangle: the sdf at the centroid less the corners' reach (it is
+    // 1-Lipschitz), then its plane at the centroid, least at a corner (it is convex).
+    const Vec3 cen = (w0 + w1 + w2) / 3.0;
+    Vec3 q;
+    const double dc = coreDistance(r, cen, &q);
+    const double rad =
+        std::sqrt(std::max({(w0 - cen).squaredNorm(), (w1 - cen).squaredNorm(), (w2 - cen).squaredNorm()}));
+    if (dc - rad > T + eps) return false;
+    Vec3 g = cen - q;
+    const double gn = g.norm();
+    if (gn > 1e-12) {
+      g /= dc < 0 ? -gn : gn;
+      if (dc + std::min({g.dot(w0 - cen), g.dot(w1 - cen), g.dot(w2 - cen)}) > T + eps) return false;
+    }
+    ++m_stats.exact;
+    if (r.segment) {
       const double d = geom::segmentTriangleDistance(r.f.c0, r.top, w0, w1, w2);
       if (d <= T - eps) return true;
       if (d > T + eps) return false;
       ++m_stats.doubles;
-      const uint32_t t = tri.id & ~kMarkBit;
       return geom::segmentTriangleDistance(r.f.c0, r.top, mesh.corner(t, 0), mesh.corner(t, 1), mesh.corner(t, 2)) <=
              T;
     }
-    if (std::min({geom::frustumSdf(r.f, w0), geom::frustumSdf(r.f, w1), geom::frustumSdf(r.f, w2)}) <= T - eps)
-      return true;
-    if (farFrom(cen, rad)) return false;
-    ++m_stats.exact;
     const double v = geom::triangleSdf(r.f, w0, w1, w2, T + 2 * eps, false).value;
     if (v <= T - eps) return true;
     if (v > T + eps) return false;
     ++m_stats.doubles;
-    const uint32_t t = tri.id & ~kMarkBit;
     const Vec3 &v0 = mesh.corner(t, 0), &v1 = mesh.corner(t, 1), &v2 = mesh.corner(t, 2);
     return geom::frustumSdf(r.f, v0) <= T || geom::frustumSdf(r.f, v1) <= T || geom::frustumSdf(r.f, v2) <= T ||
            geom::triangleSdf(r.f, v0, v1, v2, T, false).value <= T;
@@ -324,6 +396,8 @@ size_t TriangleMarker::mark(const Tool& tool, const Vec3& ref, const Vec3& axis,
     if (nd.lo[0] > r.hi[0] || nd.hi[0] < r.lo[0] || nd.lo[1] > r.hi[1] || nd.hi[1] < r.lo[1] ||
         nd.lo[2] > r.hi[2] || nd.hi[2] < r.lo[2])
       continue;
+    const bool leaf = (nd.child & kLeafBit) != 0;
+    if (leaf) __builtin_prefetch(&m_leaves[nd.child & ~kLeafBit]);
     const Vec3 lo(nd.lo[0], nd.lo[1], nd.lo[2]), hi(nd.hi[0], nd.hi[1], nd.hi[2]);
     const Vec3 c = 0.5 * (lo + hi), h = 0.5 * (hi - lo);
     const double hn = h.norm();
@@ -365,16 +439,32 @@ size_t TriangleMarker::mark(const Tool& tool, const Vec3& ref, const Vec3& axis,
       setFull(i);
       continue;
     }
-    if (nd.child == kLeaf) {
+    if (leaf) {
+      const uint8_t* blk = &m_leaves[nd.child & ~kLeafBit];
+      const int nv = blk[0], nt = blk[1];
+      const uint8_t* corners = blk + 2 + 6 * nv;
+      const Quantiser qz(nd.lo, nd.hi);
+      for (int k = 0; k < nv; ++k) {
+        uint16_t qc[3];
+        std::memcpy(qc, blk + 2 + 6 * k, sizeof(qc));
+        P[k] = qz.point(qc);
+        if (r.segment) {
+          const double t = std::clamp((P[k] - r.f.c0).dot(r.f.a), 0.0, r.f.len);
+          D[k] = (P[k] - (r.f.c0 + t * r.f.a)).squaredNorm();
+        } else {
+          D[k] = geom::frustumSdf(r.f, P[k]);
+        }
+      }
       bool all = true;
-      for (uint32_t j = nd.begin; j < nd.end; ++j) {
-        Tri& tri = m_tris[j];
-        if (tri.id & kMarkBit) continue;
+      for (int k = 0; k < nt; ++k) {
+        const uint32_t j = nd.begin + uint32_t(k);
+        const uint32_t id = m_ids[j];
+        if (id & kMarkBit) continue;
         ++m_stats.triangles;
-        if (within(tri)) {
-          m_marked[tri.id] = 1;
-          newly.push_back(tri.id);
-          tri.id |= kMarkBit;
+        if (within(corners[3 * k], corners[3 * k + 1], corners[3 * k + 2], id, nd.eps)) {
+          m_marked[id] = 1;
+          newly.push_back(id);
+          m_ids[j] = id | kMarkBit;
         } else {
           all = false;
         }
@@ -397,7 +487,7 @@ bool TriangleMarker::setMarked(uint32_t triangle) {
   HC_ASSERT(triangle < m_marked.size(), "triangle index out of range");
   if (m_marked[triangle]) return false;
   m_marked[triangle] = 1;
-  if (!m_tris.empty()) m_tris[m_position[triangle]].id |= kMarkBit;
+  if (!m_ids.empty()) m_ids[m_position[triangle]] |= kMarkBit;
   ++m_count;
   return true;
 }
@@ -405,7 +495,7 @@ bool TriangleMarker::setMarked(uint32_t triangle) {
 void TriangleMarker::clear() {
   std::fill(m_marked.begin(), m_marked.end(), uint8_t(0));
   std::fill(m_full.begin(), m_full.end(), uint8_t(0));
-  for (Tri& t : m_tris) t.id &= ~kMarkBit;
+  for (uint32_t& id : m_ids) id &= ~kMarkBit;
   m_count = 0;
 }
 

@@ -10,11 +10,12 @@
 // its area.
 //
 // The marker keeps its own copy of the part's triangle tree in a cache-friendly form (built
-// once in the constructor from PartModel::triangleTree(), about 70 bytes per triangle): one
-// 64-byte record per node (box, normal slab, triangle range), the triangles' corners as floats
-// in tree order (exact answers still: a float test within the rounding error of the tolerance
-// is redone on the mesh's doubles), and a per-node "all marked" bit, so a posture over an
-// already machined region visits only the rim of its patch.
+// once in the constructor from PartModel::triangleTree(), about 30 bytes per triangle): one
+// 64-byte record per node (box, normal slab, triangle range), per leaf its distinct corners as
+// 16-bit coordinates in the leaf's box with three corner numbers per triangle (exact answers
+// still: a test within the quantisation error of the tolerance is redone on the mesh's
+// doubles), and a per-node "all marked" bit, so a posture over an already machined region
+// visits only the rim of its patch.
 #include "model/collision/part_model.h"
 #include "model/collision/tool.h"
 #include <cstdint>
@@ -59,25 +60,22 @@ public:
 
   // Largest leaf of the marker's tree copy (subtrees of the part's tree up to this many
   // triangles become one leaf, tested in one contiguous run).
-  static constexpr uint32_t kLeafTriangles = 8;
+  static constexpr uint32_t kLeafTriangles = 16;
 
 private:
   struct alignas(64) Node {
     float lo[3], hi[3];   // box (outward-rounded: holds the mesh's double corners)
     float n[3], nlo, nhi; // normal slab: nlo <= n.x <= nhi over the node's triangles
-    uint32_t child;       // inner: left child, right = child + 1; leaf: kLeaf
-    uint32_t begin, end;  // triangle positions (tree order) under the node
+    uint32_t child;       // inner: left child, right = child + 1; leaf: kLeafBit | offset in m_leaves
+    uint32_t begin, end;  // triangle positions (m_ids) under the node
     uint32_t parent;      // the root's is 0
+    float eps;            // leaf: bound on |quantised corner - mesh corner| [mm]
   };
   // Sibling records share one 128-byte block (the adjacent-line prefetch brings both).
   struct alignas(128) NodePair {
     Node n[2];
   };
-  struct Tri {
-    float v[9];           // corners, rounded to nearest
-    uint32_t id;          // triangle index in the mesh, | kMarkBit once marked
-  };
-  static constexpr uint32_t kLeaf = 0xffffffffu;
+  static constexpr uint32_t kLeafBit = 0x80000000u;
   static constexpr uint32_t kMarkBit = 0x80000000u;
   Node& node(uint32_t i) { return m_nodes[i >> 1].n[i & 1]; }
   const Node& node(uint32_t i) const { return m_nodes[i >> 1].n[i & 1]; }
@@ -88,12 +86,14 @@ private:
   PartModelPtr m_part;
   std::vector<uint8_t> m_marked;
   size_t m_count = 0;
-  std::vector<NodePair> m_nodes; // node 0 = the root (its pair's second slot unused)
+  std::vector<NodePair> m_nodes;    // node 0 = the root (its pair's second slot unused)
   uint32_t m_nodeCount = 0;
-  std::vector<Tri> m_tris;       // tree order
-  std::vector<uint32_t> m_position; // triangle index -> its position in m_tris
-  std::vector<uint8_t> m_full; // per node: every triangle under it is marked
-  double m_eps = 0;            // bound on |float corner - double corner| (Euclidean) [mm]
+  std::vector<uint32_t> m_ids;      // triangle indices in tree order, | kMarkBit once marked
+  std::vector<uint32_t> m_position; // triangle index -> its position in m_ids
+  // Per leaf: vertex count, triangle count, then the leaf's distinct corners as 16-bit
+  // coordinates in its box, then three corner numbers per triangle.
+  std::vector<uint8_t> m_leaves;
+  std::vector<uint8_t> m_full;      // per node: every triangle under it is marked
   Stats m_stats;
 };
 

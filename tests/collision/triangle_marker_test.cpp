@@ -272,6 +272,39 @@ bool checkSharedPart(const SharedCase& c, unsigned seed) {
 
 } // namespace
 
+// A part whose cached tree is one leaf of 50 triangles (trees from a cache may hold leaves of
+// up to 64): the marker splits it under boxes of its own and still agrees with brute force and
+// with a marker over the built tree.
+TEST(TriangleMarker, SplitsLargeLeavesOfACachedTree) {
+  const TriMesh mesh = makeMouldSurface(50, 10);
+  ASSERT_EQ(mesh.triangleCount(), 50u);
+  PartModelTrees trees;
+  trees.triangles.k = 26;
+  trees.triangles.nodes = {0, uint32_t(mesh.triangleCount())};
+  for (const Vec3& d : KdopTree::directions(26)) {
+    double lo = kInf, hi = -kInf;
+    for (const Vec3& v : mesh.vertices) {
+      lo = std::min(lo, d.dot(v));
+      hi = std::max(hi, d.dot(v));
+    }
+    trees.triangles.slabs.push_back(std::nextafter(float(lo), -1e30f));
+    trees.triangles.slabs.push_back(std::nextafter(float(hi), 1e30f));
+  }
+  for (uint32_t t = 0; t < mesh.triangleCount(); ++t) trees.triangles.prims.push_back(t);
+  const Box3 box = boundingBox(mesh);
+  trees.triangles.normalSlabs = {0, 0, 1, std::nextafter(float(box.min.z()), -1e30f),
+                                 std::nextafter(float(box.max.z()), 1e30f)};
+  trees.points.k = 26;
+  const PartModelPtr cached = PartModel::fromTrees(mesh, trees, "test trees");
+  const PartModelPtr built = PartModel::build(mesh);
+  const Tool tool = parseToolSpec("ball:d=3,flute=8");
+  const auto postures = randomPostures(mesh, 12, 1.4, 50, 91);
+  const auto a = checkSequence(cached, tool, postures, 0.1, "cached tree");
+  const auto b = checkSequence(built, tool, postures, 0.1, "built tree");
+  EXPECT_EQ(a, b);
+  EXPECT_GT(a.size(), 5u);
+}
+
 // Real parts: CAD exports with long skinny triangles (vertices far apart relative to the
 // tolerance, so the exact triangle distance decides) and a scanned turbine blade.
 TEST(TriangleMarker, AgreesWithBruteForceOnSharedCadParts) {
