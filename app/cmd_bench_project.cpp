@@ -4,6 +4,7 @@
 // part until its mesh is ready for queries (open + integrity check + mesh load + the k-DOP trees
 // from the file's tree cache, which the first open builds and stores; a fresh build is timed
 // apart).
+#include "app/bench_timing.h"
 #include "app/command.h"
 #include "model/collision/part_model.h"
 #include "model/core/error.h"
@@ -153,16 +154,36 @@ int runBenchProject(Args& a) {
     firstOpenMs = msSince(t0);
   }
   const int64_t partFileBytes = int64_t(fs::file_size(partPath));
-  std::vector<double> openMs, loadMs, readyMs, treeMs;
+  std::vector<double> openMs, loadMs, readyMs, readyCpuMs, treeMs, openNoCheckMs;
+  std::vector<double> openCpuMs;
+  // Per phase of loadPartModel: wall and thread CPU.
+  std::vector<double> phaseWall[4], phaseCpu[4];
+  const char* phaseNames[4] = {"mesh_read", "mesh_hash", "tree_read", "from_trees"};
   std::string note;
   for (long r = 0; r < reps; ++r) {
+    { // The open without its integrity check, apart: the check's share.
+      hc::OpenOptions noCheck;
+      noCheck.integrityCheck = false;
+      auto t0 = Clock::now();
+      hc::Project p = hc::Project::open(partPath, noCheck);
+      openNoCheckMs.push_back(msSince(t0));
+    }
+    const double c0 = hc::app::threadCpuUs();
     auto t0 = Clock::now();
     hc::Project p = hc::Project::open(partPath);
     openMs.push_back(msSince(t0));
+    openCpuMs.push_back(1e-3 * (hc::app::threadCpuUs() - c0));
     auto t1 = Clock::now();
-    auto model = p.loadPartModel(partId, {}, &note);
+    hc::PartLoadTimes lt;
+    auto model = p.loadPartModel(partId, {}, &note, &lt);
     loadMs.push_back(msSince(t1));
     readyMs.push_back(msSince(t0));
+    readyCpuMs.push_back(1e-3 * (hc::app::threadCpuUs() - c0));
+    const hc::PartLoadTimes::Phase* phases[4] = {&lt.meshRead, &lt.meshHash, &lt.treeRead, &lt.model};
+    for (int i = 0; i < 4; ++i) {
+      phaseWall[i].push_back(phases[i]->wallMs);
+      phaseCpu[i].push_back(phases[i]->cpuMs);
+    }
     if (model->mesh().triangles.size() != tris) throw std::runtime_error("mesh triangle count mismatch");
     if (note != "trees loaded") throw std::runtime_error("stored trees not used: " + note);
     if (r == 0) { // the build that the stored trees save, once
@@ -198,6 +219,13 @@ int runBenchProject(Args& a) {
     j["open_ready_ms"] = ready;
     j["open_ready_ms_all"] = readyMs;
     j["part_model_build_ms"] = median(treeMs);
+    j["open_ready_thread_cpu_ms"] = median(readyCpuMs);
+    j["open_no_integrity_check_ms"] = median(openNoCheckMs);
+    j["open_thread_cpu_ms"] = median(openCpuMs);
+    for (int i = 0; i < 4; ++i) {
+      j[std::string("load_") + phaseNames[i] + "_ms"] = median(phaseWall[i]);
+      j[std::string("load_") + phaseNames[i] + "_cpu_ms"] = median(phaseCpu[i]);
+    }
     j["insert_target_met"] = insert < 2000;
     j["open_target_met"] = ready < 500;
     std::cout << j.dump() << "\n";
@@ -218,9 +246,17 @@ int runBenchProject(Args& a) {
               double(partFileBytes) / 1e6);
   std::printf("  first open (%s) %8.1f ms\n", firstNote.c_str(), firstOpenMs);
   std::printf("  open it (integrity check, %.1f MB)  %8.1f ms\n", double(partFileBytes) / 1e6, median(openMs));
+  std::printf("    the same open without integrity_check %.1f ms; the open's thread CPU %.1f ms\n",
+              median(openNoCheckMs), median(openCpuMs));
   std::printf("  load mesh + stored trees            %8.1f ms\n", median(loadMs));
+  std::printf("    per phase, wall / thread CPU [ms]: mesh blobs read + index check %.1f / %.1f, mesh hash\n"
+              "    %.1f / %.1f, tree blob read + decode %.1f / %.1f, PartModel::fromTrees (mesh checks,\n"
+              "    normals, tree validation) %.1f / %.1f\n",
+              median(phaseWall[0]), median(phaseCpu[0]), median(phaseWall[1]), median(phaseCpu[1]),
+              median(phaseWall[2]), median(phaseCpu[2]), median(phaseWall[3]), median(phaseCpu[3]));
   std::printf("  open + mesh and trees ready         %8.1f ms  (target < 500 ms) %s\n", ready,
               ready < 500 ? "ok" : "MISSED");
+  std::printf("  open + ready, this thread's CPU time %8.1f ms\n", median(readyCpuMs));
   std::printf("  k-DOP trees built instead (PartModel::build) %8.1f ms\n", median(treeMs));
   return 0;
 }

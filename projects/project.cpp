@@ -1,6 +1,7 @@
 #include "projects/project.h"
 #include "projects/posture_recorder.h"
 #include "projects/posture_codec.h"
+#include "projects/bulk_memory.h"
 #include "projects/project_impl.h"
 #include "projects/tree_codec.h"
 #include "projects/schema.h"
@@ -88,6 +89,31 @@ void undoGroupFunction(sqlite3_context* ctx, int, sqlite3_value**) {
 }
 
 std::string meshBlobError(const std::string& what) { return "stored mesh is damaged: " + what; }
+
+// The part's stored mesh, each blob read straight into its array (no copy of the whole value
+// in between), checked: sizes against the counts, triangle indices in range.
+void loadMeshInto(SqlDb& db, const std::string& path, ProjectId partId, TriMesh& mesh) {
+  SqlStmt s(&db, "SELECT m.id, m.vertex_count, m.triangle_count "
+                 "FROM parts p JOIN meshes m ON m.id = p.mesh_id WHERE p.id = ?");
+  s.bind(1, partId);
+  if (!s.step()) throw ProjectRequestError(path, "no part with id " + std::to_string(partId));
+  const int64_t meshId = s.int64(0), nv64 = s.int64(1), nt64 = s.int64(2);
+  s.reset();
+  if (nv64 < 0 || nt64 < 0) throw CorruptProjectError(path, meshBlobError("negative counts"));
+  const auto nv = static_cast<size_t>(nv64), nt = static_cast<size_t>(nt64);
+  const SqlBlob vb(&db, "meshes", "vertices", meshId), tb(&db, "meshes", "triangles", meshId);
+  if (vb.bytes() % sizeof(Vec3) != 0 || vb.bytes() / sizeof(Vec3) != nv || tb.bytes() % sizeof(Tri) != 0 ||
+      tb.bytes() / sizeof(Tri) != nt)
+    throw CorruptProjectError(path, meshBlobError("blob sizes do not match the counts"));
+  resizeForRead(mesh.vertices, nv);
+  resizeForRead(mesh.triangles, nt);
+  vb.read(mesh.vertices.data(), vb.bytes(), 0);
+  tb.read(mesh.triangles.data(), tb.bytes(), 0);
+  // One pass without a branch per index: the largest index decides.
+  uint32_t top = 0;
+  for (const Tri& t : mesh.triangles) top = std::max(top, std::max(t[0], std::max(t[1], t[2])));
+  if (nt != 0 && top >= nv) throw CorruptProjectError(path, meshBlobError("triangle index out of range"));
+}
 
 // Blob of a CL path: per pass a uint64 count, then count x 9 float64.
 std::vector<unsigned char> encodeClPath(const ClPath& path) {
@@ -457,6 +483,12 @@ int64_t Project::Impl::sessionSet(ProjectId sessionId) {
 
 // ---- open / create ----
 
+constexpr int kProjectPageSize = 65536;
+// Pages are read through a read-only memory map of the file (up to this size): big blobs and
+// the integrity check then copy from the map instead of one read() into the page cache per
+// page (a 100 MB tree blob: ~10 instead of ~100 ms CPU here). SQLite never writes through it.
+const char* const kMmapPragma = "PRAGMA mmap_size = 1073741824";
+
 Project::Project(std::unique_ptr<Impl> impl) : m_impl(std::move(impl)) {}
 Project::Project(Project&&) noexcept = default;
 Project& Project::operator=(Project&&) noexcept = default;
@@ -467,6 +499,9 @@ Project Project::create(const std::string& path, const ProjectMeta& meta) {
   if (fs::exists(path, ec)) throw ProjectRequestError(path, "already exists; not overwriting it");
   {
     SqlDb db(path, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_EXCLUSIVE);
+    // Large pages (before the first table): a mesh or tree blob is a chain of a few thousand
+    // overflow pages instead of tens of thousands, which integrity_check and reads walk faster.
+    db.exec("PRAGMA page_size = " + std::to_string(kProjectPageSize));
     migrateSchema(db, 0, kProjectSchemaVersion);
     auto& s = db.cached("INSERT INTO project(id, name, units, description, created) VALUES (1, ?, ?, ?, ?)");
     if (meta.units != "mm" && meta.units != "inch")
@@ -486,6 +521,7 @@ Project Project::open(const std::string& path, const OpenOptions& options) {
     SqlDb ro(path, SQLITE_OPEN_READONLY);
     int64_t appId = 0;
     try {
+      ro.exec(kMmapPragma);
       appId = ro.scalarInt("PRAGMA application_id");
       version = static_cast<int>(ro.scalarInt("PRAGMA user_version"));
       ro.scalarInt("SELECT count(*) FROM sqlite_schema");
@@ -551,6 +587,7 @@ Project Project::open(const std::string& path, const OpenOptions& options) {
   if (impl->readOnly) {
     impl->db = std::make_unique<SqlDb>(path, SQLITE_OPEN_READONLY);
     impl->db->exec("PRAGMA busy_timeout = 5000");
+    impl->db->exec(kMmapPragma);
     impl->loadColumns();
     return Project(std::move(impl));
   }
@@ -560,6 +597,7 @@ Project Project::open(const std::string& path, const OpenOptions& options) {
   db.exec("PRAGMA journal_mode = WAL");
   db.exec("PRAGMA synchronous = NORMAL");
   db.exec("PRAGMA cache_size = -65536");
+  db.exec(kMmapPragma);
   if (version < kProjectSchemaVersion) {
     // Keep a copy of the file as it was before the upgrade. Steps run with foreign keys off (a
     // step may rebuild a table); the check after them proves the rows still hold together.
@@ -744,22 +782,8 @@ PartRecord Project::part(ProjectId id) {
 }
 
 TriMesh Project::loadMesh(ProjectId partId) {
-  SqlStmt s(m_impl->db.get(), "SELECT m.vertex_count, m.triangle_count, m.vertices, m.triangles "
-                              "FROM parts p JOIN meshes m ON m.id = p.mesh_id WHERE p.id = ?");
-  s.bind(1, partId);
-  if (!s.step()) throw ProjectRequestError(m_impl->path, "no part with id " + std::to_string(partId));
-  auto nv = static_cast<size_t>(s.int64(0));
-  auto nt = static_cast<size_t>(s.int64(1));
-  if (s.bytes(2) != nv * sizeof(Vec3) || s.bytes(3) != nt * sizeof(Tri))
-    throw CorruptProjectError(m_impl->path, meshBlobError("blob sizes do not match the counts"));
   TriMesh mesh;
-  mesh.vertices.resize(nv);
-  mesh.triangles.resize(nt);
-  if (nv) std::memcpy(static_cast<void*>(mesh.vertices.data()), s.blob(2), nv * sizeof(Vec3));
-  if (nt) std::memcpy(mesh.triangles.data(), s.blob(3), nt * sizeof(Tri));
-  for (const auto& t : mesh.triangles)
-    if (t[0] >= nv || t[1] >= nv || t[2] >= nv)
-      throw CorruptProjectError(m_impl->path, meshBlobError("triangle index out of range"));
+  loadMeshInto(*m_impl->db, m_impl->path, partId, mesh);
   return mesh;
 }
 
@@ -801,13 +825,40 @@ void Project::storePartTrees(ProjectId partId, const PartModel& model) {
   writeTrees(*m_impl->db, meshId, hash, model);
 }
 
-PartModelPtr Project::loadPartModel(ProjectId partId, const PartModelOptions& options, std::string* note) {
-  const int64_t meshId = partMeshId(*m_impl->db, m_impl->path, partId);
-  TriMesh mesh = loadMesh(partId);
+PartModelPtr Project::loadPartModel(ProjectId partId, const PartModelOptions& options, std::string* note,
+                                    PartLoadTimes* times) {
+  using Clock = std::chrono::steady_clock;
+  auto cpuMs = [] {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) * 1e3 + double(ts.tv_nsec) * 1e-6;
+  };
+  PartLoadTimes tm;
+  const auto t0 = Clock::now();
+  const double c0 = cpuMs();
+  auto lap = [&cpuMs, last = t0, lastCpu = c0](PartLoadTimes::Phase& into) mutable {
+    const auto now = Clock::now();
+    const double cpu = cpuMs();
+    into.wallMs += std::chrono::duration<double, std::milli>(now - last).count();
+    into.cpuMs += cpu - lastCpu;
+    last = now;
+    lastCpu = cpu;
+  };
+  auto done = [&] {
+    tm.total.wallMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    tm.total.cpuMs = cpuMs() - c0;
+    if (times) *times = tm;
+  };
+  SqlDb& db = *m_impl->db;
+  const int64_t meshId = partMeshId(db, m_impl->path, partId);
+  TriMesh mesh;
+  loadMeshInto(db, m_impl->path, partId, mesh);
+  lap(tm.meshRead);
   const std::string hash = meshContentHash(mesh);
+  lap(tm.meshHash);
   std::string why;
   {
-    SqlStmt s(m_impl->db.get(), "SELECT mesh_hash, k, data FROM part_trees WHERE mesh_id = ?");
+    SqlStmt s(&db, "SELECT mesh_hash, k FROM part_trees WHERE mesh_id = ?");
     s.bind(1, meshId);
     if (!s.step()) {
       why = "trees missing";
@@ -816,28 +867,37 @@ PartModelPtr Project::loadPartModel(ProjectId partId, const PartModelOptions& op
     } else if (s.int64(1) != options.k) {
       why = "trees stale (k = " + std::to_string(s.int64(1)) + ", wanted " + std::to_string(options.k) + ")";
     } else {
+      s.reset();
       try {
-        PartModelTrees trees = decodeTrees(s.blob(2), s.bytes(2), m_impl->path);
+        // part_trees.mesh_id is the rowid. A read error (a damaged page) makes the trees invalid.
+        const SqlBlob blob(&db, "part_trees", "data", meshId);
+        PartModelTrees trees = decodeTrees(
+            blob.bytes(), [&blob](size_t offset, void* dst, size_t n) { blob.read(dst, n, offset); }, m_impl->path);
+        lap(tm.treeRead);
         if (options.buildPointTree && trees.points.nodes.empty())
           why = "trees stale (no point tree)";
         else {
           PartModelPtr model = PartModel::fromTrees(std::move(mesh), std::move(trees), m_impl->path);
+          lap(tm.model);
           if (note) *note = "trees loaded";
+          done();
           return model;
         }
       } catch (const InputError& e) {
         why = "trees invalid (" + e.problem() + ")";
-        mesh = loadMesh(partId); // fromTrees may have taken it
+        mesh = TriMesh{}; // fromTrees may have taken it
+        loadMeshInto(db, m_impl->path, partId, mesh);
       }
     }
   }
   PartModelPtr model = PartModel::build(std::move(mesh), options);
   bool stored = false;
   if (!m_impl->readOnly && m_impl->depth == 0) {
-    writeTrees(*m_impl->db, meshId, hash, *model);
+    writeTrees(db, meshId, hash, *model);
     stored = true;
   }
   if (note) *note = why + (stored ? ": rebuilt and stored" : ": rebuilt");
+  done();
   return model;
 }
 

@@ -41,6 +41,19 @@ class PostureRecorder;
 // 5 = current (part_trees: a cache of each mesh's k-DOP trees, projects/tree_codec.h).
 constexpr int kProjectSchemaVersion = 5;
 
+// Where Project::loadPartModel's time went, for `hapticam bench project`: wall clock and the
+// calling thread's CPU time [ms] per phase.
+struct PartLoadTimes {
+  struct Phase {
+    double wallMs = 0, cpuMs = 0;
+  };
+  Phase meshRead;  // the mesh's blobs out of SQLite into its arrays, indices checked
+  Phase meshHash;  // the content hash that keys the tree cache
+  Phase treeRead;  // the tree blob out of SQLite into the tree arrays, inner slabs completed
+  Phase model;     // PartModel::fromTrees: mesh checks, normals, tree validation
+  Phase total;
+};
+
 struct OpenOptions {
   bool readOnly = false;           // never write; undo/redo and edits throw ProjectRequestError
   bool allowNewerReadOnly = false; // open a newer file read-only instead of NewerProjectError
@@ -215,7 +228,9 @@ public:
   // trees are built, and stored unless the project is read-only (a cache write: no undo step).
   // note (if given) receives what happened: "trees loaded", or "trees missing|stale|invalid
   // (why): rebuilt[ and stored]".
-  PartModelPtr loadPartModel(ProjectId partId, const PartModelOptions& options = {}, std::string* note = nullptr);
+  // times (if given) receives where the time went.
+  PartModelPtr loadPartModel(ProjectId partId, const PartModelOptions& options = {}, std::string* note = nullptr,
+                             PartLoadTimes* times = nullptr);
   // Stores model's trees as the cache of the part's mesh (model must be built from loadMesh's
   // mesh: checked by hash). No undo step; refused when read-only.
   void storePartTrees(ProjectId partId, const PartModel& model);

@@ -79,6 +79,27 @@ const void* SqlStmt::blob(int c) const { return sqlite3_column_blob(m_stmt, c); 
 size_t SqlStmt::bytes(int c) const { return static_cast<size_t>(sqlite3_column_bytes(m_stmt, c)); }
 bool SqlStmt::isNull(int c) const { return sqlite3_column_type(m_stmt, c) == SQLITE_NULL; }
 
+SqlBlob::SqlBlob(SqlDb* db, const char* table, const char* column, int64_t rowid) : m_db(db) {
+  const int rc = sqlite3_blob_open(db->handle(), "main", table, column, rowid, 0, &m_blob);
+  if (rc != SQLITE_OK) {
+    m_blob = nullptr; // sqlite3_blob_open leaves NULL after a failure
+    db->fail(rc, std::string("opening the blob ") + table + "." + column + " of row " + std::to_string(rowid));
+  }
+  m_bytes = static_cast<size_t>(sqlite3_blob_bytes(m_blob));
+}
+
+SqlBlob::~SqlBlob() { sqlite3_blob_close(m_blob); }
+
+void SqlBlob::read(void* dst, size_t n, size_t offset) const {
+  if (n == 0) return;
+  if (offset > m_bytes || n > m_bytes - offset)
+    throw CorruptProjectError(m_db->path(), "blob read of " + std::to_string(n) + " bytes at " +
+                                                std::to_string(offset) + " beyond its " + std::to_string(m_bytes));
+  // sqlite3_blob_read takes int sizes; blobs stay under SQLite's 1e9-byte limit.
+  const int rc = sqlite3_blob_read(m_blob, dst, static_cast<int>(n), static_cast<int>(offset));
+  if (rc != SQLITE_OK) m_db->fail(rc, "reading a blob");
+}
+
 SqlDb::SqlDb(const std::string& path, int flags) : m_path(path) {
   int rc = sqlite3_open_v2(path.c_str(), &m_db, flags, nullptr);
   if (rc != SQLITE_OK) {

@@ -11,6 +11,7 @@
 
 struct sqlite3;
 struct sqlite3_stmt;
+struct sqlite3_blob;
 
 namespace hc {
 
@@ -55,6 +56,26 @@ public:
 private:
   SqlDb* m_db = nullptr;
   sqlite3_stmt* m_stmt = nullptr;
+};
+
+// One blob opened for incremental reading (sqlite3_blob_open, read-only): read() copies a byte
+// range straight into the caller's memory, without the whole value in between.
+class SqlBlob {
+public:
+  // Throws ProjectError (naming the file) when the row or column is not there.
+  SqlBlob(SqlDb* db, const char* table, const char* column, int64_t rowid);
+  SqlBlob(const SqlBlob&) = delete;
+  SqlBlob& operator=(const SqlBlob&) = delete;
+  ~SqlBlob();
+  size_t bytes() const { return m_bytes; }
+  // Copies bytes [offset, offset + n) into dst; throws ProjectError (CorruptProjectError for a
+  // damaged page) when the range is outside the blob or the read fails.
+  void read(void* dst, size_t n, size_t offset) const;
+
+private:
+  SqlDb* m_db = nullptr;
+  sqlite3_blob* m_blob = nullptr;
+  size_t m_bytes = 0;
 };
 
 // A database connection.

@@ -1,5 +1,7 @@
 #include "projects/tree_codec.h"
 #include "model/core/error.h"
+#include "projects/bulk_memory.h"
+#include <algorithm>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -19,97 +21,177 @@ struct Writer {
     p += sizeof(T);
   }
   template <class T>
-  void putArray(const std::vector<T>& v) {
-    if (!v.empty()) std::memcpy(p, v.data(), v.size() * sizeof(T));
-    p += v.size() * sizeof(T);
+  void putArray(const T* v, size_t n) {
+    if (n) std::memcpy(p, v, n * sizeof(T));
+    p += n * sizeof(T);
   }
 };
 
 constexpr size_t kTreeHeaderBytes = 4 + 4 + 4 * 8;
 
-size_t treeBytes(const KdopTree::Data& d) {
-  return kTreeHeaderBytes + 4 * (d.nodes.size() + d.slabs.size() + d.prims.size() + d.normalSlabs.size());
+bool isLeaf(const KdopTree::Data& d, size_t node) { return d.nodes[2 * node + 1] != 0; }
+
+size_t leafCount(const KdopTree::Data& d) {
+  size_t n = 0;
+  for (size_t i = 1; i < d.nodes.size(); i += 2) n += d.nodes[i] != 0;
+  return n;
 }
 
-struct Reader {
-  const unsigned char* p;
-  size_t left;
-  const std::string& what;
-  void need(size_t n, const char* item) const {
-    if (n > left) throw InputError(what, std::string("tree blob truncated (") + item + ")");
-  }
-  template <class T>
-  T get(const char* item) {
-    need(sizeof(T), item);
-    T v;
-    std::memcpy(&v, p, sizeof(T));
-    p += sizeof(T);
-    left -= sizeof(T);
-    return v;
-  }
-  template <class T>
-  void getArray(std::vector<T>& v, uint64_t count, const char* item) {
-    if (count > left / sizeof(T)) throw InputError(what, std::string("tree blob truncated (") + item + ")");
-    if (reinterpret_cast<uintptr_t>(p) % alignof(T) == 0) { // one pass: no zero fill first
-      const T* first = reinterpret_cast<const T*>(p);
-      v.assign(first, first + size_t(count));
-    } else {
-      v.resize(size_t(count));
-      if (count) std::memcpy(v.data(), p, size_t(count) * sizeof(T));
-    }
-    p += size_t(count) * sizeof(T);
-    left -= size_t(count) * sizeof(T);
-  }
-};
+size_t slabFloats(const KdopTree::Data& d, uint32_t blobVersion) {
+  return blobVersion == 1 ? d.slabs.size() : leafCount(d) * size_t(d.k);
+}
 
-} // namespace
+size_t treeBytes(const KdopTree::Data& d, uint32_t blobVersion) {
+  return kTreeHeaderBytes + 4 * (d.nodes.size() + slabFloats(d, blobVersion) + d.prims.size() + d.normalSlabs.size());
+}
 
-std::vector<unsigned char> encodeTrees(const PartModelTrees& trees) {
-  std::vector<unsigned char> out(12 + treeBytes(trees.triangles) + treeBytes(trees.points));
+std::vector<unsigned char> encode(const PartModelTrees& trees, uint32_t blobVersion) {
+  for (const KdopTree::Data* d : {&trees.triangles, &trees.points})
+    HC_ASSERT(d->nodes.size() % 2 == 0 && d->slabs.size() == d->nodes.size() / 2 * size_t(d->k),
+              "tree arrays to encode");
+  std::vector<unsigned char> out(12 + treeBytes(trees.triangles, blobVersion) + treeBytes(trees.points, blobVersion));
   Writer w{out.data()};
-  std::memcpy(w.p, kMagic, 4);
-  w.p += 4;
-  w.put(kTreeBlobVersion);
+  w.putArray(kMagic, 4);
+  w.put(blobVersion);
   w.put(trees.version);
   for (const KdopTree::Data* d : {&trees.triangles, &trees.points}) {
     w.put(d->version);
     w.put(d->k);
     w.put(uint64_t(d->nodes.size()));
-    w.put(uint64_t(d->slabs.size()));
+    w.put(uint64_t(slabFloats(*d, blobVersion)));
     w.put(uint64_t(d->prims.size()));
     w.put(uint64_t(d->normalSlabs.size()));
-    w.putArray(d->nodes);
-    w.putArray(d->slabs);
-    w.putArray(d->prims);
-    w.putArray(d->normalSlabs);
+    w.putArray(d->nodes.data(), d->nodes.size());
+    if (blobVersion == 1) {
+      w.putArray(d->slabs.data(), d->slabs.size());
+    } else {
+      const size_t k = size_t(d->k);
+      for (size_t i = 0; i < d->nodes.size() / 2; ++i)
+        if (isLeaf(*d, i)) w.putArray(&d->slabs[i * k], k);
+    }
+    w.putArray(d->prims.data(), d->prims.size());
+    w.putArray(d->normalSlabs.data(), d->normalSlabs.size());
   }
   HC_ASSERT(w.p == out.data() + out.size(), "tree blob size");
   return out;
 }
 
-PartModelTrees decodeTrees(const void* data, size_t bytes, const std::string& what) {
-  Reader r{static_cast<const unsigned char*>(data), bytes, what};
-  if (!data || bytes < 4 || std::memcmp(data, kMagic, 4) != 0) throw InputError(what, "not a tree blob (bad magic)");
-  r.p += 4;
-  r.left -= 4;
-  const auto blobVersion = r.get<uint32_t>("header");
-  if (blobVersion != kTreeBlobVersion)
-    throw InputError(what, "tree blob version " + std::to_string(blobVersion) + ", expected " +
+// Reads the blob front to back through the reader; every range is checked against the size
+// before it is asked for or allocated.
+struct Cursor {
+  size_t at, size;
+  const TreeBlobReader& read;
+  const std::string& what;
+  [[noreturn]] void truncated(const char* item) const {
+    throw InputError(what, std::string("tree blob truncated (") + item + ")");
+  }
+  template <class T>
+  T get(const char* item) {
+    if (sizeof(T) > size - at) truncated(item);
+    T v;
+    read(at, &v, sizeof(T));
+    at += sizeof(T);
+    return v;
+  }
+  // count elements of T into dst (already sized).
+  template <class T>
+  void into(T* dst, uint64_t count) {
+    read(at, dst, size_t(count) * sizeof(T));
+    at += size_t(count) * sizeof(T);
+  }
+  template <class T>
+  void check(uint64_t count, const char* item) const {
+    if (count > (size - at) / sizeof(T)) truncated(item);
+  }
+  template <class T>
+  void array(std::vector<T>& v, uint64_t count, const char* item) {
+    check<T>(count, item);
+    resizeForRead(v, size_t(count));
+    into(v.data(), count);
+  }
+};
+
+// Version 2's slabs: the leaves' slabs (nLeafSlabs floats) read into the tail of the full array,
+// moved forward to their nodes, then each inner node's slabs as the union of its children's.
+void readLeafSlabs(Cursor& c, KdopTree::Data& d, uint64_t nLeafSlabs) {
+  const std::string& what = c.what;
+  if (d.k != 6 && d.k != 14 && d.k != 18 && d.k != 26) throw InputError(what, "tree blob k = " + std::to_string(d.k));
+  if (d.nodes.size() % 2 != 0) throw InputError(what, "tree blob has an odd node array");
+  const size_t k = size_t(d.k), nn = d.nodes.size() / 2, leaves = leafCount(d);
+  if (nLeafSlabs != uint64_t(leaves) * k)
+    throw InputError(what, "tree blob has " + std::to_string(nLeafSlabs) + " slab values for " +
+                               std::to_string(leaves) + " leaves");
+  // A tree whose inner nodes all have two children has 2L - 1 nodes for L leaves (this also
+  // bounds the array below by twice what the blob holds).
+  if (nn != 0 && nn != 2 * leaves - 1)
+    throw InputError(what, "tree blob has " + std::to_string(nn) + " nodes for " + std::to_string(leaves) + " leaves");
+  c.check<float>(nLeafSlabs, "slabs");
+  resizeForRead(d.slabs, nn * k);
+  float* s = d.slabs.data();
+  const size_t inner = nn - leaves;
+  c.into(s + inner * k, nLeafSlabs);
+  // Leaf j (in node order) is node i >= j and sits in slot inner + j >= i: moving forward never
+  // overwrites a slot still to be read.
+  const uint32_t* nodes = d.nodes.data();
+  for (size_t i = 0, from = inner; i < nn; ++i) {
+    if (nodes[2 * i + 1] == 0) continue;
+    if (from != i) std::memcpy(s + i * k, s + from * k, k * sizeof(float));
+    ++from;
+  }
+  for (size_t i = nn; i-- > 0;) {
+    if (nodes[2 * i + 1] != 0) continue;
+    const size_t first = nodes[2 * i];
+    if (first <= i || first + 1 >= nn)
+      throw InputError(what, "tree blob node " + std::to_string(i) + " has children out of range");
+    float* out = s + i * k;
+    const float* a = s + first * k;
+    const float* b = a + k;
+    for (size_t j = 0; j < k; j += 2) {
+      out[j] = std::min(a[j], b[j]);
+      out[j + 1] = std::max(a[j + 1], b[j + 1]);
+    }
+  }
+}
+
+} // namespace
+
+std::vector<unsigned char> encodeTrees(const PartModelTrees& trees) { return encode(trees, kTreeBlobVersion); }
+std::vector<unsigned char> encodeTreesVersion1(const PartModelTrees& trees) { return encode(trees, 1); }
+
+PartModelTrees decodeTrees(size_t bytes, const TreeBlobReader& read, const std::string& what) {
+  Cursor c{0, bytes, read, what};
+  char magic[4] = {};
+  if (bytes >= 4) read(0, magic, 4);
+  if (bytes < 4 || std::memcmp(magic, kMagic, 4) != 0) throw InputError(what, "not a tree blob (bad magic)");
+  c.at = 4;
+  const auto blobVersion = c.get<uint32_t>("header");
+  if (blobVersion != 1 && blobVersion != kTreeBlobVersion)
+    throw InputError(what, "tree blob version " + std::to_string(blobVersion) + ", expected 1 or " +
                                std::to_string(kTreeBlobVersion));
   PartModelTrees t;
-  t.version = r.get<uint32_t>("header");
+  t.version = c.get<uint32_t>("header");
   for (KdopTree::Data* d : {&t.triangles, &t.points}) {
-    d->version = r.get<uint32_t>("tree header");
-    d->k = r.get<int32_t>("tree header");
-    const auto nNodes = r.get<uint64_t>("tree header"), nSlabs = r.get<uint64_t>("tree header"),
-               nPrims = r.get<uint64_t>("tree header"), nNormal = r.get<uint64_t>("tree header");
-    r.getArray(d->nodes, nNodes, "nodes");
-    r.getArray(d->slabs, nSlabs, "slabs");
-    r.getArray(d->prims, nPrims, "primitive indices");
-    r.getArray(d->normalSlabs, nNormal, "normal slabs");
+    d->version = c.get<uint32_t>("tree header");
+    d->k = c.get<int32_t>("tree header");
+    const auto nNodes = c.get<uint64_t>("tree header"), nSlabs = c.get<uint64_t>("tree header"),
+               nPrims = c.get<uint64_t>("tree header"), nNormal = c.get<uint64_t>("tree header");
+    c.array(d->nodes, nNodes, "nodes");
+    if (blobVersion == 1)
+      c.array(d->slabs, nSlabs, "slabs");
+    else
+      readLeafSlabs(c, *d, nSlabs);
+    c.array(d->prims, nPrims, "primitive indices");
+    c.array(d->normalSlabs, nNormal, "normal slabs");
   }
-  if (r.left != 0) throw InputError(what, std::to_string(r.left) + " bytes after the trees");
+  if (c.at != bytes) throw InputError(what, std::to_string(bytes - c.at) + " bytes after the trees");
   return t;
+}
+
+PartModelTrees decodeTrees(const void* data, size_t bytes, const std::string& what) {
+  if (!data) bytes = 0;
+  const auto* base = static_cast<const unsigned char*>(data);
+  return decodeTrees(
+      bytes, [base](size_t offset, void* dst, size_t n) { if (n) std::memcpy(dst, base + offset, n); }, what);
 }
 
 std::string meshContentHash(const TriMesh& mesh) {

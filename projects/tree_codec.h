@@ -4,18 +4,32 @@
 // order, as the mesh blobs): "HCKT", u32 blob version, u32 PartModelTrees::version, then for the
 // triangle tree and the point tree: u32 KdopTree::Data::version, i32 k, four u64 element counts
 // (nodes, slabs, prims, normalSlabs), then the four arrays.
+// Blob version 2 stores the slabs of the leaves only (k floats per leaf, in node order): an
+// inner node's slabs are the union of its children's (KdopTree's build makes them so), so the
+// decoder recomputes them in one backward pass, bit for bit; that is 40% of the bytes of
+// version 1, which stored every node's slabs and is still read.
 #include "model/collision/part_model.h"
+#include <functional>
 #include <string>
 #include <vector>
 
 namespace hc {
 
-constexpr uint32_t kTreeBlobVersion = 1;
+constexpr uint32_t kTreeBlobVersion = 2;
 
 std::vector<unsigned char> encodeTrees(const PartModelTrees& trees);
-// Decodes and checks the framing (magic, versions, counts against the blob's size); the
-// contents are checked by PartModel::fromTrees. Throws InputError(what, problem).
+// Copies bytes [offset, offset + n) of the stored blob into dst, or throws InputError. The
+// decoder only asks for ranges inside the blob.
+using TreeBlobReader = std::function<void(size_t offset, void* dst, size_t n)>;
+// Decodes a blob of `bytes` bytes read through `read`, each array straight into its place, and
+// checks the framing (magic, versions, counts against the blob's size, the node array's shape
+// as far as the inner slabs need it); the contents are checked by PartModel::fromTrees. Throws
+// InputError(what, problem).
+PartModelTrees decodeTrees(size_t bytes, const TreeBlobReader& read, const std::string& what);
+// The same for a blob in memory.
 PartModelTrees decodeTrees(const void* data, size_t bytes, const std::string& what);
+// Version 1 (every node's slabs), for tests of the reader of older files.
+std::vector<unsigned char> encodeTreesVersion1(const PartModelTrees& trees);
 
 // Hash of a mesh's stored bytes (counts, vertices, triangles): FNV-1a over 64-bit words, as
 // "fnv1a64w:<16 hex>". Keys the tree cache to the mesh.

@@ -1,12 +1,15 @@
 // The k-DOP tree cache in the project (schema v5, part_trees): built and stored on the first
 // load, loaded afterwards with identical query answers; missing, stale and corrupt blobs are
-// rebuilt (and said so); read-only opens never write; a version-4 file migrates.
+// rebuilt (and said so); read-only opens never write; a version-4 file migrates; blobs of the
+// first format (every node's slabs) still load; the second (leaf slabs only, inner ones
+// recomputed) gives back exactly the built arrays.
 #include "model/collision/collision_query.h"
 #include "model/geom/shapes.h"
 #include "project_test_util.h"
 #include "projects/schema.h"
 #include "projects/tree_codec.h"
 #include <sqlite3.h>
+#include <cstring>
 #include <random>
 
 namespace hc {
@@ -45,7 +48,31 @@ void expectSameAsBuilt(const PartModel& loaded, const TriMesh& mesh) {
     ASSERT_EQ(exactQuery(loaded, tool, ref, axis).clearance, exactQuery(*built, tool, ref, axis).clearance) << i;
     EXPECT_EQ(gougeQuery(loaded, tool, ref, axis).depth, gougeQuery(*built, tool, ref, axis).depth) << i;
     EXPECT_EQ(pointsClearance(loaded, tool, ref, axis), pointsClearance(*built, tool, ref, axis)) << i;
+    const ClosestPoint a = loaded.closestPoint(ref), b = built->closestPoint(ref);
+    EXPECT_EQ(a.distance, b.distance) << i;
+    EXPECT_EQ(a.triangle, b.triangle) << i;
+    std::vector<uint32_t> na, nb;
+    loaded.trianglesNear(ref, 4.0, na);
+    built->trianglesNear(ref, 4.0, nb);
+    EXPECT_EQ(na, nb) << i;
   }
+}
+
+// The arrays of two exports, element for element.
+void expectSameData(const KdopTree::Data& a, const KdopTree::Data& b) {
+  EXPECT_EQ(a.version, b.version);
+  EXPECT_EQ(a.k, b.k);
+  EXPECT_EQ(a.nodes, b.nodes);
+  EXPECT_EQ(a.slabs, b.slabs);
+  EXPECT_EQ(a.prims, b.prims);
+  EXPECT_EQ(a.normalSlabs, b.normalSlabs);
+}
+
+std::string hex(const std::vector<unsigned char>& bytes) {
+  static const char* d = "0123456789ABCDEF";
+  std::string out;
+  for (unsigned char c : bytes) out += {d[c >> 4], d[c & 15]};
+  return out;
 }
 
 TEST(PartTrees, BuiltOnceThenLoaded) {
@@ -169,6 +196,127 @@ INSERT INTO parts(id, kind, name, mesh_id, created) VALUES (1, 'part', 'tri', 1,
   const PartModelPtr m = p.loadPartModel(1, {}, &note);
   EXPECT_EQ(note, "trees loaded");
   EXPECT_NEAR(m->closestPoint(Vec3(2, 0, 0)).distance, 1.0, 1e-12);
+}
+
+// Version 2 stores the leaves' slabs only; decoding gives back every node's slabs bit for bit,
+// and the blob is smaller by exactly the inner nodes' slabs.
+TEST(PartTrees, LeafSlabFormatRestoresEveryArray) {
+  for (size_t n : {size_t(3), size_t(5), size_t(600), size_t(20000)}) {
+    SCOPED_TRACE(n);
+    const PartModelPtr m = PartModel::build(makeMouldSurface(n));
+    const PartModelTrees t = m->exportTrees();
+    const auto v2 = encodeTrees(t), v1 = encodeTreesVersion1(t);
+    size_t innerFloats = 0;
+    for (const KdopTree::Data* d : {&t.triangles, &t.points})
+      for (size_t i = 1; i < d->nodes.size(); i += 2) innerFloats += d->nodes[i] == 0 ? size_t(d->k) : 0;
+    EXPECT_EQ(v1.size() - v2.size(), 4 * innerFloats);
+    for (const auto* blob : {&v2, &v1}) {
+      const PartModelTrees back = decodeTrees(blob->data(), blob->size(), "x");
+      EXPECT_EQ(back.version, t.version);
+      expectSameData(back.triangles, t.triangles);
+      expectSameData(back.points, t.points);
+    }
+  }
+}
+
+// Damage to the second format's framing that would misplace slabs is refused by the decoder
+// (the contents by PartModel::fromTrees): wrong leaf-slab count, a node array that is no binary
+// tree, an inner node pointing outside, a bad k.
+TEST(PartTrees, LeafSlabFormatRefusesBadFraming) {
+  const PartModelPtr m = PartModel::build(makeMouldSurface(600));
+  const PartModelTrees t = m->exportTrees();
+  auto expectRefused = [](PartModelTrees bad, const std::string& what) {
+    const auto blob = encodeTrees(bad);
+    try {
+      decodeTrees(blob.data(), blob.size(), "x");
+      ADD_FAILURE() << "decoded: " << what;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  { // An inner node turned into a leaf: one leaf more than the slabs stored... the encoder
+    // writes its slabs too, so the count matches, but 2L - 1 no longer does.
+    PartModelTrees bad = t;
+    bad.triangles.nodes[1] = 3;
+    expectRefused(bad, "nodes for");
+  }
+  { // The root's children pointing past the end.
+    PartModelTrees bad = t;
+    bad.triangles.nodes[0] = uint32_t(bad.triangles.nodes.size());
+    expectRefused(bad, "children out of range");
+  }
+  { // The root's children pointing back at itself.
+    PartModelTrees bad = t;
+    bad.points.nodes[0] = 0;
+    expectRefused(bad, "children out of range");
+  }
+  {
+    PartModelTrees bad = t;
+    bad.points.k = 7;
+    bad.points.slabs.resize(bad.points.nodes.size() / 2 * 7);
+    expectRefused(bad, "k = 7");
+  }
+  { // The stored leaf-slab count off by one value (header patched after encoding).
+    auto blob = encodeTrees(t);
+    uint64_t count = 0;
+    std::memcpy(&count, blob.data() + 12 + 16, 8); // magic, versions; tree version, k, nodes
+    count -= 1;
+    std::memcpy(blob.data() + 12 + 16, &count, 8);
+    EXPECT_THROW(decodeTrees(blob.data(), blob.size(), "x"), InputError);
+  }
+}
+
+// Every single-byte change of a stored blob either still loads (a slab value that stays valid:
+// the cache carries no checksum, see the report) or is rebuilt with a note; never a crash, and
+// whatever loads passes fromTrees' checks. Run under the sanitizers in CI.
+TEST(PartTrees, RandomDamageIsLoadedOrRebuiltNeverUB) {
+  const PartModelPtr m = PartModel::build(makeMouldSurface(300));
+  const auto blob = encodeTrees(m->exportTrees());
+  std::mt19937 rng(11);
+  int refused = 0;
+  for (int i = 0; i < 400; ++i) {
+    auto bad = blob;
+    const size_t at = std::uniform_int_distribution<size_t>(0, bad.size() - 1)(rng);
+    bad[at] = static_cast<unsigned char>(bad[at] ^ (1u << (i % 8)) ^ (i % 3 == 0 ? 0xFF : 0));
+    try {
+      PartModelTrees t = decodeTrees(bad.data(), bad.size(), "x");
+      PartModel::fromTrees(m->mesh(), std::move(t), "x");
+    } catch (const InputError&) {
+      ++refused;
+    }
+  }
+  EXPECT_GT(refused, 0);
+}
+
+// A blob of the first format in a file (what the previous build stored) is used as it is.
+TEST(PartTrees, FirstFormatBlobStillLoads) {
+  const std::string path = scratchPath();
+  const TriMesh mesh = makeMouldSurface(3000);
+  const ProjectId id = makeProject(path, mesh);
+  const PartModelPtr built = PartModel::build(mesh);
+  rawSql(path, "INSERT INTO part_trees(mesh_id, mesh_hash, k, built, data) SELECT mesh_id, '" +
+                   meshContentHash(mesh) + "', 26, '2026-01-01T00:00:00Z', X'" +
+                   hex(encodeTreesVersion1(built->exportTrees())) + "' FROM parts WHERE id = " + std::to_string(id));
+  Project p = Project::open(path);
+  std::string note;
+  const PartModelPtr m = p.loadPartModel(id, {}, &note);
+  EXPECT_EQ(note, "trees loaded");
+  expectSameData(m->triangleTree().exportData(), built->triangleTree().exportData());
+  expectSameAsBuilt(*m, mesh);
+}
+
+// New files use 64 KiB pages (fewer overflow pages per blob); older files keep theirs and open.
+TEST(PartTrees, NewFilesUseLargePages) {
+  const std::string path = scratchPath();
+  makeProject(path, makeMouldSurface(1000));
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+  sqlite3_stmt* s = nullptr;
+  sqlite3_prepare_v2(db, "PRAGMA page_size", -1, &s, nullptr);
+  ASSERT_EQ(sqlite3_step(s), SQLITE_ROW);
+  EXPECT_EQ(sqlite3_column_int64(s, 0), 65536);
+  sqlite3_finalize(s);
+  sqlite3_close(db);
 }
 
 TEST(PartTrees, CodecFraming) {
