@@ -79,12 +79,9 @@ int runExport(Args& a) {
       const hc::SessionRecord s = project->session(rec.sourceSessions.front());
       if (!tool && s.toolId > 0) tool = project->tool(s.toolId);
       if (partArg.empty() && s.partId > 0) {
-        hc::TriMesh m = project->loadMesh(s.partId);
-        if (!m.empty()) {
-          scene.part = hc::PartModel::build(std::move(m));
-          partName = *projectArg + ": part " + project->part(s.partId).name;
-        }
-        for (const auto& f : project->parts(true)) scene.fixtures.push_back(hc::PartModel::build(project->loadMesh(f.id)));
+        scene.part = project->loadPartModel(s.partId);
+        partName = *projectArg + ": part " + project->part(s.partId).name;
+        for (const auto& f : project->parts(true)) scene.fixtures.push_back(project->loadPartModel(f.id));
       }
     }
     if (machineArg.empty() && format == "gcode") {

@@ -156,8 +156,8 @@ int runFilter(Args& a) {
   hc::CollisionScene scene;
   hc::Tool tool;
   if (partId > 0 && toolId > 0) {
-    scene.part = hc::PartModel::build(project.loadMesh(partId));
-    for (const auto& f : project.parts(true)) scene.fixtures.push_back(hc::PartModel::build(project.loadMesh(f.id)));
+    scene.part = project.loadPartModel(partId);
+    for (const auto& f : project.parts(true)) scene.fixtures.push_back(project.loadPartModel(f.id));
     tool = project.tool(toolId);
     ctx.scene = &scene;
     ctx.tool = &tool;

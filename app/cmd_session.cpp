@@ -123,8 +123,8 @@ int runSessionCommand(Args& a) {
   s.seed = uint64_t(seed);
   s.seconds = seconds;
   s.tool = project.tool(toolRec.id);
-  s.scene.part = hc::PartModel::build(project.loadMesh(part.id));
-  for (const auto& f : project.parts(true)) s.scene.fixtures.push_back(hc::PartModel::build(project.loadMesh(f.id)));
+  s.scene.part = project.loadPartModel(part.id);
+  for (const auto& f : project.parts(true)) s.scene.fixtures.push_back(project.loadPartModel(f.id));
   s.orient.maxTiltDeg = 45;
   s.orient.tiltSteps = 9;
   s.testPath = testPath;
