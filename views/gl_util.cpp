@@ -1,25 +1,38 @@
 #include "views/gl_util.h"
+#include <algorithm>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 namespace hc::views {
 
-static GLuint compileShader(GLenum type, const char* source) {
+namespace {
+
+// The info log of a shader (glGetShaderiv, glGetShaderInfoLog) or a program (the Program pair).
+template <class GetIv, class GetLog>
+std::string infoLog(GLuint id, GetIv getIv, GetLog getLog) {
+  GLint len = 0;
+  getIv(id, GL_INFO_LOG_LENGTH, &len);
+  std::vector<char> log(size_t(std::max(len, 0)) + 1, '\0');
+  getLog(id, len, nullptr, log.data());
+  return log.data();
+}
+
+GLuint compileShader(GLenum type, const char* source) {
   GLuint s = glCreateShader(type);
   glShaderSource(s, 1, &source, nullptr);
   glCompileShader(s);
   GLint ok = 0;
   glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
   if (!ok) {
-    GLint len = 0;
-    glGetShaderiv(s, GL_INFO_LOG_LENGTH, &len);
-    std::vector<char> log(size_t(len) + 1, '\0');
-    glGetShaderInfoLog(s, len, nullptr, log.data());
+    const std::string log = infoLog(s, glGetShaderiv, glGetShaderInfoLog);
     glDeleteShader(s);
-    throw std::runtime_error(std::string("shader compile failed: ") + log.data());
+    throw std::runtime_error("shader compile failed: " + log);
   }
   return s;
 }
+
+} // namespace
 
 ShaderProgram::~ShaderProgram() {
   if (m_id) glDeleteProgram(m_id);
@@ -37,11 +50,10 @@ void ShaderProgram::build(const char* vertexSource, const char* fragmentSource) 
   GLint ok = 0;
   glGetProgramiv(m_id, GL_LINK_STATUS, &ok);
   if (!ok) {
-    GLint len = 0;
-    glGetProgramiv(m_id, GL_INFO_LOG_LENGTH, &len);
-    std::vector<char> log(size_t(len) + 1, '\0');
-    glGetProgramInfoLog(m_id, len, nullptr, log.data());
-    throw std::runtime_error(std::string("shader link failed: ") + log.data());
+    const std::string log = infoLog(m_id, glGetProgramiv, glGetProgramInfoLog);
+    glDeleteProgram(m_id);
+    m_id = 0;
+    throw std::runtime_error("shader link failed: " + log);
   }
 }
 

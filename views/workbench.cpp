@@ -101,30 +101,20 @@ bool Workbench::projectCommand(const std::string& what, const std::function<void
   return ok;
 }
 
-void Workbench::undo() {
-  if (sessionBusy()) {
-    log(LogLevel::Warning, "undo: stop the session first");
-    return;
-  }
-  if (!project || !project->canUndo()) return;
-  try {
-    log(LogLevel::Info, "undo " + project->undo());
-  } catch (const std::exception& e) {
-    log(LogLevel::Error, std::string("undo: ") + e.what());
-  }
-  syncFromProject(true);
-}
+void Workbench::undo() { stepHistory(false); }
+void Workbench::redo() { stepHistory(true); }
 
-void Workbench::redo() {
+void Workbench::stepHistory(bool forward) {
+  const std::string what = forward ? "redo" : "undo";
   if (sessionBusy()) {
-    log(LogLevel::Warning, "redo: stop the session first");
+    log(LogLevel::Warning, what + ": stop the session first");
     return;
   }
-  if (!project || !project->canRedo()) return;
+  if (!project || !(forward ? project->canRedo() : project->canUndo())) return;
   try {
-    log(LogLevel::Info, "redo " + project->redo());
+    log(LogLevel::Info, what + " " + (forward ? project->redo() : project->undo()));
   } catch (const std::exception& e) {
-    log(LogLevel::Error, std::string("redo: ") + e.what());
+    log(LogLevel::Error, what + ": " + e.what());
   }
   syncFromProject(true);
 }

@@ -191,6 +191,7 @@ public:
   float viewX = 0, viewY = 0, viewW = 0, viewH = 0;
 
 private:
+  void stepHistory(bool forward); // undo (false) or redo (true), refused while a session runs
   // What syncFromProject reads on a worker, and what that read brings back.
   struct ProjectRead {
     bool part = false, fixtures = false, path = false, postures = false;
