@@ -1046,9 +1046,110 @@ struct BallSweep {
     if (iv.empty()) return iv;
     return meet(iv, lineHalfSpace(o, e, Vec3::Zero(), a, top));
   }
+  // The same set less what the ball's own path holds (the capsule around the edge C0 -> C0 + m,
+  // which removeSweep removes once for the whole move): the prism, the capsule around the top
+  // edge and the cylinders of the two flank edges. Union with that capsule's chord, this chord
+  // is operator()'s (the hull of chords of parts of one convex set stays inside its chord).
+  Iv flank(const Vec3& o, const Vec3& e) const {
+    const double ul = u.norm(), ml = m.norm();
+    Iv iv = hull(lineSphere(o, e, C0 + u, r), lineSphere(o, e, C0 + u + m, r));
+    if (ul > 1e-12) {
+      iv = hull(iv, lineFrustum(o, e, C0, a, ul, r, r));
+      iv = hull(iv, lineFrustum(o, e, C0 + m, a, ul, r, r));
+    }
+    if (ml > 1e-12) iv = hull(iv, lineFrustum(o, e, C0 + u, m / ml, ml, r, r));
+    if (!flat) {
+      Iv prism = lineSlab(o, e, C0, n, -r, r);
+      if (!prism.empty()) prism = meet(prism, lineSlab(o, e, C0, du, 0, 1));
+      if (!prism.empty()) prism = meet(prism, lineSlab(o, e, C0, dm, 0, 1));
+      iv = hull(iv, prism);
+    }
+    if (iv.empty()) return iv;
+    return meet(iv, lineHalfSpace(o, e, Vec3::Zero(), a, top));
+  }
+};
+
+// One rotation step of a ball-end sweep: its fixed-axis sweep, its bounds, and the band along
+// its axis outside which it holds nothing beyond the ball's path (see removeSweep).
+struct BallStep {
+  BallSweep sweep;
+  Box3 box;
+  double bandLo = 0, bandHi = 0; // (x . a) range of the sweep's points outside the ball path
 };
 
 } // namespace
+
+// Ball-end sweep with the flute top at least 2r up (L >= 2 r), ray by ray: the ball's path (the
+// capsule from ref0 to ref1: the ball centre moves linearly whatever the axis does) is removed
+// first, then each rotation step's sweep less that path (BallSweep::flank). A step is skipped
+// on a ray when none of the ray's remaining material lies in the step's box and in its band:
+// a point of the step's sweep outside the ball path has (x - C0).a >= min(0, m.a) (a point of
+// the capsule around c(tau) -> c(tau) + u below c(tau)'s plane is within r of c(tau)), and
+// x.a <= the step's flute-top plane. The removed set is the union of the steps' sweeps, as
+// before; most rays under the tool cost one capsule chord and a few compares per step.
+double DexelVolume::removeBallSweep(const Vec3& ref0, const Vec3& ref1, const Vec3& a0, const Vec3& a1, double r,
+                                    double L, int rotSteps) {
+  std::vector<BallStep> steps;
+  steps.reserve(size_t(rotSteps));
+  Box3 all = capsuleBox(ref0, ref1, r);
+  for (int k = 0; k < rotSteps; ++k) {
+    const double t0 = double(k) / rotSteps, t1 = double(k + 1) / rotSteps;
+    const Vec3 a = slerpUnit(a0, a1, 0.5 * (t0 + t1));
+    const Vec3 c0 = ref0 + t0 * (ref1 - ref0), c1 = ref0 + t1 * (ref1 - ref0);
+    BallStep st{BallSweep(c0, c1, a, r, L - r), {}, 0, 0};
+    st.box = capsuleBox(c0, c1, r);
+    const Box3 b2 = capsuleBox(c0 + st.sweep.u, c1 + st.sweep.u, r);
+    st.box.extend(b2.min);
+    st.box.extend(b2.max);
+    st.bandLo = c0.dot(a) + std::min(0.0, st.sweep.m.dot(a));
+    st.bandHi = st.sweep.top;
+    all.extend(st.box.min);
+    all.extend(st.box.max);
+    steps.push_back(st);
+  }
+  double removed = 0;
+  for (int d = 0; d < 3; ++d) {
+    Family& f = m_fam[d];
+    if (f.nu == 0) continue;
+    const int ku = (d + 1) % 3, kv = (d + 2) % 3;
+    Vec3 e = Vec3::Zero();
+    e[d] = 1;
+    const int i0 = std::max(0, int(std::ceil((all.min[ku] - f.u0) / m_h - 0.5)));
+    const int i1 = std::min(f.nu - 1, int(std::floor((all.max[ku] - f.u0) / m_h - 0.5)));
+    const int j0 = std::max(0, int(std::ceil((all.min[kv] - f.v0) / m_h - 0.5)));
+    const int j1 = std::min(f.nv - 1, int(std::floor((all.max[kv] - f.v0) / m_h - 0.5)));
+    double len = 0;
+    for (int j = j0; j <= j1; ++j)
+      for (int i = i0; i <= i1; ++i) {
+        const size_t idx = size_t(j) * size_t(f.nu) + size_t(i);
+        const Ray& ray = f.rays[idx];
+        if (ray.count == 0) continue;
+        if (double(f.pool[ray.first + ray.count - 1].t1) < all.min[d] || double(f.pool[ray.first].t0) > all.max[d])
+          continue;
+        const Vec3 o = rayPoint(d, i, j, 0);
+        const Iv cap = lineCapsule(o, e, ref0, ref1, r);
+        if (!cap.empty() && cap.hi > cap.lo) len += subtractRay(d, idx, cap.lo, cap.hi);
+        for (const BallStep& st : steps) {
+          if (ray.count == 0) break;
+          if (o[ku] < st.box.min[ku] || o[ku] > st.box.max[ku] || o[kv] < st.box.min[kv] || o[kv] > st.box.max[kv])
+            continue;
+          Iv band = meet(lineSlab(o, e, Vec3::Zero(), st.sweep.a, st.bandLo, st.bandHi), Iv{st.box.min[d], st.box.max[d]});
+          if (band.empty()) continue;
+          const DexelSegment* sg = f.pool.data() + ray.first;
+          bool near = false;
+          for (uint32_t q = 0; q < ray.count && !near; ++q)
+            near = double(sg[q].t1) > band.lo && double(sg[q].t0) < band.hi;
+          if (!near) continue;
+          const Iv iv = st.sweep.flank(o, e);
+          if (!iv.empty() && iv.hi > iv.lo) len += subtractRay(d, idx, iv.lo, iv.hi);
+        }
+      }
+    removed += len;
+    if (f.garbage > 1024 && f.garbage * 2 > f.pool.size()) compact(f);
+  }
+  const int n = familyCount();
+  return n ? removed * m_h * m_h / n : 0.0;
+}
 
 double DexelVolume::removeSweep(const Tool& tool, const Vec3& ref0, const Vec3& axis0, const Vec3& ref1,
                                 const Vec3& axis1, double tol) {
@@ -1068,18 +1169,21 @@ double DexelVolume::removeSweep(const Tool& tool, const Vec3& ref0, const Vec3& 
   const int rotSteps = theta > 0 ? std::max(1, int(std::ceil(theta * lever / (2 * tol)))) : 1;
   double removed = 0;
   if (tool.kind == CutterKind::Ball) {
-    for (int k = 0; k < rotSteps; ++k) {
-      const double t0 = double(k) / rotSteps, t1 = double(k + 1) / rotSteps;
-      const Vec3 a = slerpUnit(a0, a1, 0.5 * (t0 + t1));
-      const Vec3 c0 = ref0 + t0 * (ref1 - ref0), c1 = ref0 + t1 * (ref1 - ref0);
-      const BallSweep sweep(c0, c1, a, r, std::max(0.0, L - r));
-      Box3 box = capsuleBox(c0, c1, r);
-      Box3 b2 = capsuleBox(c0 + sweep.u, c1 + sweep.u, r);
-      box.extend(b2.min);
-      box.extend(b2.max);
-      removed += removeConvex(box, sweep);
+    if (L < 2 * r) { // the flute top cuts the ball itself: every step whole (removeConvex)
+      for (int k = 0; k < rotSteps; ++k) {
+        const double t0 = double(k) / rotSteps, t1 = double(k + 1) / rotSteps;
+        const Vec3 a = slerpUnit(a0, a1, 0.5 * (t0 + t1));
+        const Vec3 c0 = ref0 + t0 * (ref1 - ref0), c1 = ref0 + t1 * (ref1 - ref0);
+        const BallSweep sweep(c0, c1, a, r, std::max(0.0, L - r));
+        Box3 box = capsuleBox(c0, c1, r);
+        Box3 b2 = capsuleBox(c0 + sweep.u, c1 + sweep.u, r);
+        box.extend(b2.min);
+        box.extend(b2.max);
+        removed += removeConvex(box, sweep);
+      }
+      return removed;
     }
-    return removed;
+    return removeBallSweep(ref0, ref1, a0, a1, r, L, rotSteps);
   }
   // Other cutters: static placements; every true placement is within half a step of one, so
   // within move / (2 steps) + theta lever / (2 steps) <= tol.

@@ -54,6 +54,11 @@
 //     the cutting portion is more than `tolerance` away from where the true motion (reference
 //     point linear, axis by slerp) puts it (turn per step <= 2 tolerance / lever, the lever being
 //     the distance from the ball centre to the flute-top rim; the ball itself stays exact).
+//     With the flute at least the diameter long, this runs ray by ray: the ball's path (one
+//     capsule for the whole move) first, then each step's sweep, skipped on a ray whose
+//     remaining material lies outside the step's box or outside the band along the step's
+//     axis that holds everything of the step beyond the ball's path. The removed set is the
+//     same union of steps; most rays cost one capsule chord plus a few compares per step.
 //   flat, bull, taper: static placements sampled along the move (reference point linear, axis
 //     by slerp), close enough that every placement of the true motion is within `tolerance` of
 //     a sampled one (translation and turn together), so any point of the true sweep is within
@@ -207,6 +212,8 @@ private:
   template <class TileFn, class RayFn>
   void forRaysIn(int d, const Box3& box, TileFn&& tileFn, RayFn&& rayFn, int stride = 1) const;
   double subtractRay(int d, size_t rayIndex, double t0, double t1);
+  double removeBallSweep(const Vec3& ref0, const Vec3& ref1, const Vec3& a0, const Vec3& a1, double r, double L,
+                         int rotSteps);
   // Removes from every ray the interval interval(o, e) of a convex shape inside `box`; returns
   // the mean removed volume over the families.
   template <class IntervalFn>

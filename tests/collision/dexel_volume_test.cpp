@@ -355,7 +355,12 @@ TEST(DexelInterference, BufferTruncatesWithoutAllocating) {
   g_countAllocs = true;
   const DexelQueryResult part = box.interference(tool, ref, axis, few.data(), few.size());
   const DexelQueryResult none = box.interference(tool, ref, axis, nullptr, 0);
+  const DexelForceSums sums = box.interferenceSums(tool, ref, axis);
+  const DexelForceSums coarse = box.interferenceSums(tool, ref, axis, 2);
   g_countAllocs = false;
+  EXPECT_EQ(sums.query.found, full.found);
+  EXPECT_EQ(sums.hits[0] + sums.hits[1], full.found);
+  EXPECT_GT(coarse.query.found, 0u);
   EXPECT_EQ(g_allocs, 0);
   EXPECT_EQ(part.count, 5u);
   EXPECT_EQ(part.found, full.found);
