@@ -105,10 +105,12 @@ void loadMeshInto(SqlDb& db, const std::string& path, ProjectId partId, TriMesh&
   if (vb.bytes() % sizeof(Vec3) != 0 || vb.bytes() / sizeof(Vec3) != nv || tb.bytes() % sizeof(Tri) != 0 ||
       tb.bytes() / sizeof(Tri) != nt)
     throw CorruptProjectError(path, meshBlobError("blob sizes do not match the counts"));
-  resizeForRead(mesh.vertices, nv);
-  resizeForRead(mesh.triangles, nt);
-  vb.read(mesh.vertices.data(), vb.bytes(), 0);
-  tb.read(mesh.triangles.data(), tb.bytes(), 0);
+  readBulk(mesh.vertices, nv, [&vb](Vec3* dst, size_t n, size_t at) {
+    vb.read(dst, n * sizeof(Vec3), at * sizeof(Vec3));
+  });
+  readBulk(mesh.triangles, nt, [&tb](Tri* dst, size_t n, size_t at) {
+    tb.read(dst, n * sizeof(Tri), at * sizeof(Tri));
+  });
   // One pass without a branch per index: the largest index decides.
   uint32_t top = 0;
   for (const Tri& t : mesh.triangles) top = std::max(top, std::max(t[0], std::max(t[1], t[2])));
@@ -488,6 +490,8 @@ constexpr int kProjectPageSize = 65536;
 // the integrity check then copy from the map instead of one read() into the page cache per
 // page (a 100 MB tree blob: ~10 instead of ~100 ms CPU here). SQLite never writes through it.
 const char* const kMmapPragma = "PRAGMA mmap_size = 1073741824";
+// From this size on, loadPartModel reads a tree blob on two threads.
+constexpr size_t kParallelTreeBlob = size_t(4) << 20;
 
 Project::Project(std::unique_ptr<Impl> impl) : m_impl(std::move(impl)) {}
 Project::Project(Project&&) noexcept = default;
@@ -871,8 +875,34 @@ PartModelPtr Project::loadPartModel(ProjectId partId, const PartModelOptions& op
       try {
         // part_trees.mesh_id is the rowid. A read error (a damaged page) makes the trees invalid.
         const SqlBlob blob(&db, "part_trees", "data", meshId);
-        PartModelTrees trees = decodeTrees(
-            blob.bytes(), [&blob](size_t offset, void* dst, size_t n) { blob.read(dst, n, offset); }, m_impl->path);
+        const TreeBlobReader reader = [&blob](size_t offset, void* dst, size_t n) { blob.read(dst, n, offset); };
+        // A big blob: the point tree through a second read-only connection, on a second thread
+        // (one connection serialises its calls). It reads in its own transaction, so it checks
+        // that it sees the same row: the same hash and k, the same size and the same framing.
+        std::unique_ptr<SqlDb> second;
+        std::unique_ptr<SqlBlob> secondBlob;
+        TreeBlobReader secondReader;
+        const char* file = sqlite3_db_filename(db.handle(), "main");
+        if (blob.bytes() >= kParallelTreeBlob && file && *file && !db.inTransaction()) {
+          second = std::make_unique<SqlDb>(m_impl->path, SQLITE_OPEN_READONLY);
+          second->exec(kMmapPragma);
+          second->exec("BEGIN");
+          SqlStmt s2(second.get(), "SELECT mesh_hash, k FROM part_trees WHERE mesh_id = ?");
+          s2.bind(1, meshId);
+          if (!s2.step() || s2.text(0) != hash || s2.int64(1) != options.k)
+            throw InputError(m_impl->path, "tree row changed while it was read");
+          s2.reset();
+          secondBlob = std::make_unique<SqlBlob>(second.get(), "part_trees", "data", meshId);
+          unsigned char a[64], b[64];
+          const size_t head = std::min<size_t>(sizeof a, blob.bytes());
+          blob.read(a, head, 0);
+          secondBlob->read(b, head, 0);
+          if (secondBlob->bytes() != blob.bytes() || std::memcmp(a, b, head) != 0)
+            throw InputError(m_impl->path, "tree blob changed while it was read");
+          SqlBlob* sb = secondBlob.get();
+          secondReader = [sb](size_t offset, void* dst, size_t n) { sb->read(dst, n, offset); };
+        }
+        PartModelTrees trees = decodeTrees(blob.bytes(), reader, m_impl->path, second ? &secondReader : nullptr);
         lap(tm.treeRead);
         if (options.buildPointTree && trees.points.nodes.empty())
           why = "trees stale (no point tree)";

@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <exception>
+#include <thread>
 
 namespace hc {
 
@@ -106,13 +108,14 @@ struct Cursor {
   template <class T>
   void array(std::vector<T>& v, uint64_t count, const char* item) {
     check<T>(count, item);
-    resizeForRead(v, size_t(count));
-    into(v.data(), count);
+    const size_t base = at;
+    readBulk(v, size_t(count), [&](T* dst, size_t n, size_t from) { read(base + from * sizeof(T), dst, n * sizeof(T)); });
+    at += size_t(count) * sizeof(T);
   }
 };
 
-// Version 2's slabs: the leaves' slabs (nLeafSlabs floats) read into the tail of the full array,
-// moved forward to their nodes, then each inner node's slabs as the union of its children's.
+// Version 2's slabs: the leaves' slabs (nLeafSlabs floats, in node order) put at their nodes,
+// then each inner node's slabs as the union of its children's.
 void readLeafSlabs(Cursor& c, KdopTree::Data& d, uint64_t nLeafSlabs) {
   const std::string& what = c.what;
   if (d.k != 6 && d.k != 14 && d.k != 18 && d.k != 26) throw InputError(what, "tree blob k = " + std::to_string(d.k));
@@ -126,18 +129,27 @@ void readLeafSlabs(Cursor& c, KdopTree::Data& d, uint64_t nLeafSlabs) {
   if (nn != 0 && nn != 2 * leaves - 1)
     throw InputError(what, "tree blob has " + std::to_string(nn) + " nodes for " + std::to_string(leaves) + " leaves");
   c.check<float>(nLeafSlabs, "slabs");
-  resizeForRead(d.slabs, nn * k);
-  float* s = d.slabs.data();
-  const size_t inner = nn - leaves;
-  c.into(s + inner * k, nLeafSlabs);
-  // Leaf j (in node order) is node i >= j and sits in slot inner + j >= i: moving forward never
-  // overwrites a slot still to be read.
+  // One forward pass in node order: a leaf's slabs from the stream (read in pieces of whole
+  // leaves), an inner node's zeroed until the backward pass below.
+  reserveBulk(d.slabs, nn * k);
+  std::vector<float> piece(std::max<size_t>(1, 16384 / k) * k);
+  size_t have = 0, used = 0, left = size_t(nLeafSlabs);
   const uint32_t* nodes = d.nodes.data();
-  for (size_t i = 0, from = inner; i < nn; ++i) {
-    if (nodes[2 * i + 1] == 0) continue;
-    if (from != i) std::memcpy(s + i * k, s + from * k, k * sizeof(float));
-    ++from;
+  for (size_t i = 0; i < nn; ++i) {
+    if (nodes[2 * i + 1] == 0) {
+      d.slabs.resize(d.slabs.size() + k);
+      continue;
+    }
+    if (used == have) {
+      have = std::min(piece.size(), left);
+      c.into(piece.data(), have);
+      left -= have;
+      used = 0;
+    }
+    d.slabs.insert(d.slabs.end(), piece.begin() + std::ptrdiff_t(used), piece.begin() + std::ptrdiff_t(used + k));
+    used += k;
   }
+  float* s = d.slabs.data();
   for (size_t i = nn; i-- > 0;) {
     if (nodes[2 * i + 1] != 0) continue;
     const size_t first = nodes[2 * i];
@@ -158,7 +170,40 @@ void readLeafSlabs(Cursor& c, KdopTree::Data& d, uint64_t nLeafSlabs) {
 std::vector<unsigned char> encodeTrees(const PartModelTrees& trees) { return encode(trees, kTreeBlobVersion); }
 std::vector<unsigned char> encodeTreesVersion1(const PartModelTrees& trees) { return encode(trees, 1); }
 
-PartModelTrees decodeTrees(size_t bytes, const TreeBlobReader& read, const std::string& what) {
+namespace {
+
+void decodeTree(Cursor& c, KdopTree::Data& d, uint32_t blobVersion) {
+  d.version = c.get<uint32_t>("tree header");
+  d.k = c.get<int32_t>("tree header");
+  const auto nNodes = c.get<uint64_t>("tree header"), nSlabs = c.get<uint64_t>("tree header"),
+             nPrims = c.get<uint64_t>("tree header"), nNormal = c.get<uint64_t>("tree header");
+  c.array(d.nodes, nNodes, "nodes");
+  if (blobVersion == 1)
+    c.array(d.slabs, nSlabs, "slabs");
+  else
+    readLeafSlabs(c, d, nSlabs);
+  c.array(d.prims, nPrims, "primitive indices");
+  c.array(d.normalSlabs, nNormal, "normal slabs");
+}
+
+// Where the triangle tree (starting at `at`) ends, from its header's counts.
+size_t triangleTreeEnd(Cursor c) {
+  c.get<uint32_t>("tree header");
+  c.get<int32_t>("tree header");
+  uint64_t words = 0;
+  for (int i = 0; i < 4; ++i) {
+    const auto n = c.get<uint64_t>("tree header");
+    if (n > c.size / 4 || words + n > c.size / 4) c.truncated("tree arrays");
+    words += n;
+  }
+  if (words > (c.size - c.at) / 4) c.truncated("tree arrays");
+  return c.at + size_t(words) * 4;
+}
+
+} // namespace
+
+PartModelTrees decodeTrees(size_t bytes, const TreeBlobReader& read, const std::string& what,
+                           const TreeBlobReader* pointTreeReader) {
   Cursor c{0, bytes, read, what};
   char magic[4] = {};
   if (bytes >= 4) read(0, magic, 4);
@@ -170,20 +215,34 @@ PartModelTrees decodeTrees(size_t bytes, const TreeBlobReader& read, const std::
                                std::to_string(kTreeBlobVersion));
   PartModelTrees t;
   t.version = c.get<uint32_t>("header");
-  for (KdopTree::Data* d : {&t.triangles, &t.points}) {
-    d->version = c.get<uint32_t>("tree header");
-    d->k = c.get<int32_t>("tree header");
-    const auto nNodes = c.get<uint64_t>("tree header"), nSlabs = c.get<uint64_t>("tree header"),
-               nPrims = c.get<uint64_t>("tree header"), nNormal = c.get<uint64_t>("tree header");
-    c.array(d->nodes, nNodes, "nodes");
-    if (blobVersion == 1)
-      c.array(d->slabs, nSlabs, "slabs");
-    else
-      readLeafSlabs(c, *d, nSlabs);
-    c.array(d->prims, nPrims, "primitive indices");
-    c.array(d->normalSlabs, nNormal, "normal slabs");
+  if (!pointTreeReader) {
+    decodeTree(c, t.triangles, blobVersion);
+    decodeTree(c, t.points, blobVersion);
+    if (c.at != bytes) throw InputError(what, std::to_string(bytes - c.at) + " bytes after the trees");
+    return t;
   }
-  if (c.at != bytes) throw InputError(what, std::to_string(bytes - c.at) + " bytes after the trees");
+  // The point tree on a second thread through its own reader, the triangle tree here.
+  const size_t mid = triangleTreeEnd(c);
+  std::exception_ptr pointError;
+  std::thread worker([&] {
+    try {
+      Cursor pc{mid, bytes, *pointTreeReader, what};
+      decodeTree(pc, t.points, blobVersion);
+      if (pc.at != bytes) throw InputError(what, std::to_string(bytes - pc.at) + " bytes after the trees");
+    } catch (...) {
+      pointError = std::current_exception();
+    }
+  });
+  std::exception_ptr triangleError;
+  try {
+    Cursor tc{c.at, mid, read, what};
+    decodeTree(tc, t.triangles, blobVersion);
+  } catch (...) {
+    triangleError = std::current_exception();
+  }
+  worker.join();
+  if (triangleError) std::rethrow_exception(triangleError);
+  if (pointError) std::rethrow_exception(pointError);
   return t;
 }
 

@@ -24,8 +24,10 @@ using TreeBlobReader = std::function<void(size_t offset, void* dst, size_t n)>;
 // Decodes a blob of `bytes` bytes read through `read`, each array straight into its place, and
 // checks the framing (magic, versions, counts against the blob's size, the node array's shape
 // as far as the inner slabs need it); the contents are checked by PartModel::fromTrees. Throws
-// InputError(what, problem).
-PartModelTrees decodeTrees(size_t bytes, const TreeBlobReader& read, const std::string& what);
+// InputError(what, problem). With pointTreeReader (a second reader of the same bytes, usable
+// from another thread), the point tree is decoded through it on a second thread meanwhile.
+PartModelTrees decodeTrees(size_t bytes, const TreeBlobReader& read, const std::string& what,
+                           const TreeBlobReader* pointTreeReader = nullptr);
 // The same for a blob in memory.
 PartModelTrees decodeTrees(const void* data, size_t bytes, const std::string& what);
 // Version 1 (every node's slabs), for tests of the reader of older files.

@@ -288,6 +288,42 @@ TEST(PartTrees, RandomDamageIsLoadedOrRebuiltNeverUB) {
   EXPECT_GT(refused, 0);
 }
 
+// The point tree decoded on a second thread through a second reader gives the same arrays, and
+// damage is refused the same way.
+TEST(PartTrees, TwoThreadDecodeMatches) {
+  const PartModelPtr m = PartModel::build(makeMouldSurface(2000));
+  const PartModelTrees t = m->exportTrees();
+  for (const auto& blob : {encodeTrees(t), encodeTreesVersion1(t)}) {
+    const TreeBlobReader reader = [&blob](size_t at, void* dst, size_t n) { std::memcpy(dst, blob.data() + at, n); };
+    const PartModelTrees back = decodeTrees(blob.size(), reader, "x", &reader);
+    expectSameData(back.triangles, t.triangles);
+    expectSameData(back.points, t.points);
+    for (size_t cut : {size_t(20), size_t(60), blob.size() / 3, blob.size() / 2, blob.size() - 1}) {
+      const TreeBlobReader shortReader = [&blob, cut](size_t at, void* dst, size_t n) {
+        ASSERT_LE(at + n, cut); // the decoder never asks beyond the size it was given
+        std::memcpy(dst, blob.data() + at, n);
+      };
+      EXPECT_THROW(decodeTrees(cut, shortReader, "x", &shortReader), InputError) << cut;
+    }
+  }
+}
+
+// A part whose tree blob is big enough for the two-thread read (over 4 MB) loads with the same
+// answers as a build.
+TEST(PartTrees, BigBlobLoadsOnTwoThreads) {
+  const std::string path = scratchPath();
+  const TriMesh mesh = makeMouldSurface(90000);
+  const ProjectId id = makeProject(path, mesh);
+  std::string note;
+  Project::open(path).loadPartModel(id, {}, &note);
+  ASSERT_EQ(note, "trees missing: rebuilt and stored");
+  Project p = Project::open(path);
+  const PartModelPtr m = p.loadPartModel(id, {}, &note);
+  EXPECT_EQ(note, "trees loaded");
+  EXPECT_GT(encodeTrees(m->exportTrees()).size(), size_t(4) << 20);
+  expectSameAsBuilt(*m, mesh);
+}
+
 // A blob of the first format in a file (what the previous build stored) is used as it is.
 TEST(PartTrees, FirstFormatBlobStillLoads) {
   const std::string path = scratchPath();
