@@ -4,7 +4,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <cstdlib>
 #include <limits>
+#include <new>
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
 
 namespace hc {
 
@@ -90,6 +95,21 @@ void trianglesWithinCutter(const PartModel& part, const Tool& tool, const Vec3& 
 }
 
 // ==================================================================== the marker's tree copy
+
+void* detail::hugePageAlloc(size_t bytes) {
+  constexpr size_t kHuge = size_t(2) << 20;
+  const bool huge = bytes >= kHuge / 2;
+  const size_t align = huge ? kHuge : 128;
+  const size_t size = (std::max<size_t>(bytes, 1) + align - 1) / align * align;
+  void* p = std::aligned_alloc(align, size);
+  if (!p) throw std::bad_alloc();
+#ifdef __linux__
+  if (huge) madvise(p, size, MADV_HUGEPAGE); // a hint: without it the pages are small
+#endif
+  return p;
+}
+
+void detail::hugePageFree(void* p) noexcept { std::free(p); }
 
 namespace {
 
@@ -218,6 +238,7 @@ void TriangleMarker::build() {
   m_nodeCount = 2; // the root alone in the first pair: every sibling pair is one block
   std::vector<Entry> stack{{0, 0, runBegin[0], runEnd[0]}};
   std::vector<uint32_t> verts;
+  m_leaves.reserve(m_ids.size() * 9 + 64); // a grid mesh: about 0.6 corners and 1 triangle per triangle
   while (!stack.empty()) {
     const Entry e = stack.back();
     stack.pop_back();
@@ -386,11 +407,67 @@ size_t TriangleMarker::mark(const Tool& tool, const Vec3& ref, const Vec3& axis,
            geom::triangleSdf(r.f, v0, v1, v2, T, false).value <= T;
   };
 
-  uint32_t stack[128];
+  // Tests the unmarked triangles of leaf i (one pass over its corners first).
+  auto testLeaf = [&](uint32_t i) {
+    const Node& nd = node(i);
+    const uint8_t* blk = &m_leaves[nd.child & ~kLeafBit];
+    const int nv = blk[0], nt = blk[1];
+    const uint8_t* corners = blk + 2 + 6 * nv;
+    const Quantiser qz(nd.lo, nd.hi);
+    for (int k = 0; k < nv; ++k) {
+      uint16_t qc[3];
+      std::memcpy(qc, blk + 2 + 6 * k, sizeof(qc));
+      P[k] = qz.point(qc);
+      if (r.segment) {
+        const double t = std::clamp((P[k] - r.f.c0).dot(r.f.a), 0.0, r.f.len);
+        D[k] = (P[k] - (r.f.c0 + t * r.f.a)).squaredNorm();
+      } else {
+        D[k] = geom::frustumSdf(r.f, P[k]);
+      }
+    }
+    bool all = true;
+    for (int k = 0; k < nt; ++k) {
+      const uint32_t j = nd.begin + uint32_t(k);
+      const uint32_t id = m_ids[j];
+      if (id & kMarkBit) continue;
+      ++m_stats.triangles;
+      if (within(corners[3 * k], corners[3 * k + 1], corners[3 * k + 2], id, nd.eps)) {
+        m_marked[id] = 1;
+        newly.push_back(id);
+        m_ids[j] = id | kMarkBit;
+      } else {
+        all = false;
+      }
+    }
+    if (all) setFull(i);
+  };
+
+  // Breadth-first through a ring of nodes whose records were prefetched when queued, so many
+  // loads are in flight at once (the order does not change the result); depth-first on a stack
+  // bounded by the depth when the ring is full. Leaves that pass wait in a short queue while
+  // their corners load.
+  constexpr uint32_t kRing = 256, kLeafQueue = 8;
+  uint32_t ring[kRing];
+  uint32_t head = 0, tail = 0;
+  uint32_t stack[2 * 128 + 2];
   int sp = 0;
-  stack[sp++] = 0;
-  while (sp > 0) {
-    const uint32_t i = stack[--sp];
+  uint32_t leaves[kLeafQueue];
+  uint32_t nLeaves = 0, leafHead = 0;
+  ring[tail++ % kRing] = 0;
+  for (;;) {
+    uint32_t i;
+    bool fromStack = sp > 0;
+    if (fromStack) {
+      i = stack[--sp];
+    } else if (head != tail) {
+      i = ring[head++ % kRing];
+    } else if (nLeaves > 0) {
+      testLeaf(leaves[leafHead++ % kLeafQueue]);
+      --nLeaves;
+      continue;
+    } else {
+      break;
+    }
     const Node& nd = node(i);
     ++m_stats.nodes;
     if (nd.lo[0] > r.hi[0] || nd.hi[0] < r.lo[0] || nd.lo[1] > r.hi[1] || nd.hi[1] < r.lo[1] ||
@@ -440,43 +517,24 @@ size_t TriangleMarker::mark(const Tool& tool, const Vec3& ref, const Vec3& axis,
       continue;
     }
     if (leaf) {
-      const uint8_t* blk = &m_leaves[nd.child & ~kLeafBit];
-      const int nv = blk[0], nt = blk[1];
-      const uint8_t* corners = blk + 2 + 6 * nv;
-      const Quantiser qz(nd.lo, nd.hi);
-      for (int k = 0; k < nv; ++k) {
-        uint16_t qc[3];
-        std::memcpy(qc, blk + 2 + 6 * k, sizeof(qc));
-        P[k] = qz.point(qc);
-        if (r.segment) {
-          const double t = std::clamp((P[k] - r.f.c0).dot(r.f.a), 0.0, r.f.len);
-          D[k] = (P[k] - (r.f.c0 + t * r.f.a)).squaredNorm();
-        } else {
-          D[k] = geom::frustumSdf(r.f, P[k]);
-        }
+      const char* blk = reinterpret_cast<const char*>(&m_leaves[nd.child & ~kLeafBit]);
+      __builtin_prefetch(blk + 64);
+      __builtin_prefetch(blk + 128);
+      __builtin_prefetch(&m_ids[nd.begin]);
+      if (nLeaves == kLeafQueue) {
+        testLeaf(leaves[leafHead++ % kLeafQueue]);
+        --nLeaves;
       }
-      bool all = true;
-      for (int k = 0; k < nt; ++k) {
-        const uint32_t j = nd.begin + uint32_t(k);
-        const uint32_t id = m_ids[j];
-        if (id & kMarkBit) continue;
-        ++m_stats.triangles;
-        if (within(corners[3 * k], corners[3 * k + 1], corners[3 * k + 2], id, nd.eps)) {
-          m_marked[id] = 1;
-          newly.push_back(id);
-          m_ids[j] = id | kMarkBit;
-        } else {
-          all = false;
-        }
-      }
-      if (all) setFull(i);
+      leaves[(leafHead + nLeaves++) % kLeafQueue] = i;
       continue;
     }
     __builtin_prefetch(&m_nodes[nd.child >> 1]);
     __builtin_prefetch(reinterpret_cast<const char*>(&m_nodes[nd.child >> 1]) + 64);
+    fromStack = fromStack || tail - head > kRing - 2;
     for (uint32_t ch : {nd.child + 1, nd.child}) {
       if (m_full[ch]) ++m_stats.fullSkips;
-      else stack[sp++] = ch;
+      else if (fromStack) stack[sp++] = ch;
+      else ring[tail++ % kRing] = ch;
     }
   }
   m_count += newly.size();

@@ -23,6 +23,27 @@
 
 namespace hc {
 
+namespace detail {
+// Memory for the marker's arrays: 128-byte aligned; blocks of 1 MiB and more on 2 MiB
+// boundaries with transparent huge pages requested (Linux), so the scattered reads of a query
+// miss the TLB less. Throws std::bad_alloc.
+void* hugePageAlloc(size_t bytes);
+void hugePageFree(void* p) noexcept;
+template <class T>
+struct HugePageAllocator {
+  using value_type = T;
+  HugePageAllocator() = default;
+  template <class U>
+  HugePageAllocator(const HugePageAllocator<U>&) {}
+  T* allocate(size_t n) { return static_cast<T*>(hugePageAlloc(n * sizeof(T))); }
+  void deallocate(T* p, size_t) noexcept { hugePageFree(p); }
+  template <class U>
+  bool operator==(const HugePageAllocator<U>&) const { return true; }
+};
+template <class T>
+using HugeVector = std::vector<T, HugePageAllocator<T>>;
+} // namespace detail
+
 // The triangles within `tolerance` [mm] of the cutting portion at one posture, appended to out
 // (unsorted, each once). Const on the part; safe from several threads.
 void trianglesWithinCutter(const PartModel& part, const Tool& tool, const Vec3& ref, const Vec3& axis,
@@ -86,14 +107,14 @@ private:
   PartModelPtr m_part;
   std::vector<uint8_t> m_marked;
   size_t m_count = 0;
-  std::vector<NodePair> m_nodes;    // node 0 = the root (its pair's second slot unused)
+  detail::HugeVector<NodePair> m_nodes;    // node 0 = the root (its pair's second slot unused)
   uint32_t m_nodeCount = 0;
-  std::vector<uint32_t> m_ids;      // triangle indices in tree order, | kMarkBit once marked
+  detail::HugeVector<uint32_t> m_ids;     // triangle indices in tree order, | kMarkBit once marked
   std::vector<uint32_t> m_position; // triangle index -> its position in m_ids
   // Per leaf: vertex count, triangle count, then the leaf's distinct corners as 16-bit
   // coordinates in its box, then three corner numbers per triangle.
-  std::vector<uint8_t> m_leaves;
-  std::vector<uint8_t> m_full;      // per node: every triangle under it is marked
+  detail::HugeVector<uint8_t> m_leaves;
+  detail::HugeVector<uint8_t> m_full;     // per node: every triangle under it is marked
   Stats m_stats;
 };
 
