@@ -172,32 +172,49 @@ std::vector<unsigned char> encodeTreesVersion1(const PartModelTrees& trees) { re
 
 namespace {
 
-void decodeTree(Cursor& c, KdopTree::Data& d, uint32_t blobVersion) {
+struct TreeCounts {
+  uint64_t nodes = 0, slabs = 0, prims = 0, normal = 0;
+};
+
+// The tree's header, node array and slabs; returns the counts of the arrays after them.
+TreeCounts decodeTreeHead(Cursor& c, KdopTree::Data& d, uint32_t blobVersion) {
+  TreeCounts n;
   d.version = c.get<uint32_t>("tree header");
   d.k = c.get<int32_t>("tree header");
-  const auto nNodes = c.get<uint64_t>("tree header"), nSlabs = c.get<uint64_t>("tree header"),
-             nPrims = c.get<uint64_t>("tree header"), nNormal = c.get<uint64_t>("tree header");
-  c.array(d.nodes, nNodes, "nodes");
+  n.nodes = c.get<uint64_t>("tree header");
+  n.slabs = c.get<uint64_t>("tree header");
+  n.prims = c.get<uint64_t>("tree header");
+  n.normal = c.get<uint64_t>("tree header");
+  c.array(d.nodes, n.nodes, "nodes");
   if (blobVersion == 1)
-    c.array(d.slabs, nSlabs, "slabs");
+    c.array(d.slabs, n.slabs, "slabs");
   else
-    readLeafSlabs(c, d, nSlabs);
-  c.array(d.prims, nPrims, "primitive indices");
-  c.array(d.normalSlabs, nNormal, "normal slabs");
+    readLeafSlabs(c, d, n.slabs);
+  return n;
 }
 
-// Where the triangle tree (starting at `at`) ends, from its header's counts.
-size_t triangleTreeEnd(Cursor c) {
+void decodeTreeTail(Cursor& c, KdopTree::Data& d, const TreeCounts& n) {
+  c.array(d.prims, n.prims, "primitive indices");
+  c.array(d.normalSlabs, n.normal, "normal slabs");
+}
+
+void decodeTree(Cursor& c, KdopTree::Data& d, uint32_t blobVersion) {
+  decodeTreeTail(c, d, decodeTreeHead(c, d, blobVersion));
+}
+
+// The triangle tree's counts (its header starts at c.at), checked against the blob's size.
+TreeCounts peekCounts(Cursor c) {
   c.get<uint32_t>("tree header");
   c.get<int32_t>("tree header");
+  TreeCounts n;
   uint64_t words = 0;
-  for (int i = 0; i < 4; ++i) {
-    const auto n = c.get<uint64_t>("tree header");
-    if (n > c.size / 4 || words + n > c.size / 4) c.truncated("tree arrays");
-    words += n;
+  for (uint64_t* v : {&n.nodes, &n.slabs, &n.prims, &n.normal}) {
+    *v = c.get<uint64_t>("tree header");
+    if (*v > c.size / 4 || words + *v > c.size / 4) c.truncated("tree arrays");
+    words += *v;
   }
   if (words > (c.size - c.at) / 4) c.truncated("tree arrays");
-  return c.at + size_t(words) * 4;
+  return n;
 }
 
 } // namespace
@@ -221,11 +238,17 @@ PartModelTrees decodeTrees(size_t bytes, const TreeBlobReader& read, const std::
     if (c.at != bytes) throw InputError(what, std::to_string(bytes - c.at) + " bytes after the trees");
     return t;
   }
-  // The point tree on a second thread through its own reader, the triangle tree here.
-  const size_t mid = triangleTreeEnd(c);
+  // A second thread, through its own reader, takes the triangle tree's primitive indices and
+  // normal slabs and then the point tree; this thread the triangle tree's nodes and slabs (about
+  // half of the bytes each for a part).
+  const TreeCounts tri = peekCounts(c);
+  const size_t tailAt = c.at + kTreeHeaderBytes + size_t(tri.nodes + tri.slabs) * 4;
+  const size_t mid = tailAt + size_t(tri.prims + tri.normal) * 4;
   std::exception_ptr pointError;
   std::thread worker([&] {
     try {
+      Cursor tail{tailAt, mid, *pointTreeReader, what};
+      decodeTreeTail(tail, t.triangles, tri);
       Cursor pc{mid, bytes, *pointTreeReader, what};
       decodeTree(pc, t.points, blobVersion);
       if (pc.at != bytes) throw InputError(what, std::to_string(bytes - pc.at) + " bytes after the trees");
@@ -235,8 +258,9 @@ PartModelTrees decodeTrees(size_t bytes, const TreeBlobReader& read, const std::
   });
   std::exception_ptr triangleError;
   try {
-    Cursor tc{c.at, mid, read, what};
-    decodeTree(tc, t.triangles, blobVersion);
+    Cursor head{c.at, tailAt, read, what};
+    decodeTreeHead(head, t.triangles, blobVersion);
+    if (head.at != tailAt) throw InputError(what, "tree blob framing (triangle tree)");
   } catch (...) {
     triangleError = std::current_exception();
   }
