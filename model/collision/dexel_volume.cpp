@@ -590,9 +590,8 @@ RayPiece rayPiece(const Piece& p, int d) {
 // t with height h0 + t ad in [0, len] (h0 the height at t = 0).
 inline Iv raySlab(double h0, double invAd, double len) {
   if (invAd == 0) return (h0 >= 0 && h0 <= len) ? kAll : Iv{};
-  double t0 = -h0 * invAd, t1 = (len - h0) * invAd;
-  if (t0 > t1) std::swap(t0, t1);
-  return {t0, t1};
+  const double t0 = -h0 * invAd, t1 = (len - h0) * invAd;
+  return {std::min(t0, t1), std::max(t0, t1)};
 }
 
 // The chord of ray (u, v) with a frustum piece: lineFrustum in the family frame.
@@ -613,7 +612,8 @@ inline Iv raySlab(double h0, double invAd, double len) {
   if (A > 0) {
     if (disc < 0) return {};
     const double s = std::sqrt(disc);
-    return meet(slab, {(-B - s) * p.invA, (-B + s) * p.invA});
+    const double lo = (-B - s) * p.invA, hi = (-B + s) * p.invA;
+    return {std::max(slab.lo, lo), std::min(slab.hi, hi)};
   }
   if (disc < 0) return slab;
   const double s = std::sqrt(disc);
@@ -626,7 +626,16 @@ inline Iv raySlab(double h0, double invAd, double len) {
 }
 
 // The chord of ray (u, v) with any piece (o: the ray's point at t = 0, for the general pieces).
-[[gnu::always_inline]] inline Iv rayPieceInterval(const RayPiece& p, double u, double v, const Vec3& o, const Vec3& e) {
+// The point (u, v, t) of family d's frame in the workpiece frame.
+inline Vec3 familyPoint(int d, double u, double v, double t) {
+  switch (d) {
+  case 0: return Vec3(t, u, v);
+  case 1: return Vec3(v, t, u);
+  default: return Vec3(u, v, t);
+  }
+}
+
+[[gnu::always_inline]] inline Iv rayPieceInterval(const RayPiece& p, double u, double v, int d) {
   switch (p.kind) {
   case Piece::Frustum: return rayFrustum(p, u, v);
   case Piece::SphereSlab: {
@@ -636,7 +645,11 @@ inline Iv raySlab(double h0, double invAd, double len) {
     const double h0 = (u - p.su) * p.au + (v - p.sv) * p.av - p.sd * p.ad;
     return meet(Iv{p.bd - s, p.bd + s}, raySlab(h0, p.invAd, p.slabLen));
   }
-  default: return pieceInterval(*p.piece, o, e);
+  default: {
+    Vec3 e = Vec3::Zero();
+    e[d] = 1;
+    return pieceInterval(*p.piece, familyPoint(d, u, v, 0), e);
+  }
   }
 }
 
@@ -741,9 +754,6 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
   for (int d = 0; d < 3; ++d) {
     const Family& f = m_fam[d];
     if (f.nu == 0) continue;
-    const int ku = (d + 1) % 3, kv = (d + 2) % 3;
-    Vec3 e = Vec3::Zero();
-    e[d] = 1;
     double vMin = kInf, vMax = -kInf;
     for (int k = 0; k < np; ++k) {
       rp[k] = rayPiece(pieces[k], d);
@@ -796,17 +806,13 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
         const double mlo = sg[0].t0, mhi = sg[r.count - 1].t1;
         if (mhi < dLo || mlo > dHi) continue;
         const double u = f.u0 + (i + 0.5) * m_h;
-        Vec3 o;
-        o[d] = 0;
-        o[ku] = u;
-        o[kv] = v;
         bool tested = false;
         int ni = 0;
         for (int q = 0; q < nBody; ++q) {
           const RayPiece& pc = rp[act[q]];
           if (i < lo[q] || i > hi[q] || pc.boxD1 < mlo || pc.boxD0 > mhi) continue;
           tested = true;
-          const Iv iv = rayPieceInterval(pc, u, v, o, e);
+          const Iv iv = rayPieceInterval(pc, u, v, d);
           if (!(iv.hi > iv.lo)) continue;
           int at = ni++;
           while (at > 0 && ivs[at - 1].lo > iv.lo) {
@@ -820,7 +826,7 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
           const RayPiece& pc = rp[act[q]];
           if (i < lo[q] || i > hi[q] || pc.boxD1 < mlo || pc.boxD0 > mhi) continue;
           tested = true;
-          civ = hull(civ, rayPieceInterval(pc, u, v, o, e));
+          civ = hull(civ, rayPieceInterval(pc, u, v, d));
         }
         res.raysVisited += tested;
         if (ni == 0 && civ.empty()) continue;
@@ -836,9 +842,7 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
           if (s1 < dLo) continue;
           if (s0 > dHi) break;
           auto emit = [&](double l, double h, bool holder) {
-            Vec3 centre = o, mid = o;
-            centre[d] = 0.5 * (s0 + s1);
-            mid[d] = 0.5 * (l + h);
+            const Vec3 centre = familyPoint(d, u, v, 0.5 * (s0 + s1)), mid = familyPoint(d, u, v, 0.5 * (l + h));
             const double depth = h - l;
             ++res.found;
             if (holder) {
