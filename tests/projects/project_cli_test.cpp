@@ -2,6 +2,7 @@
 #include "project_test_util.h"
 #include <nlohmann/json.hpp>
 #include <cstdlib>
+#include <sqlite3.h>
 #include <sys/wait.h>
 
 namespace hc {
@@ -164,6 +165,38 @@ TEST(ProjectCli, ErrorsNameTheFileAndChangeNothing) {
   r = hapticam("project undo " + fresh);
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("nothing to undo"), std::string::npos) << r.err;
+}
+
+// The commands that need the part ready for queries (session here; filter and export go the
+// same way) take it through the project's tree cache: the first run stores the trees of the
+// part and the fixture, the next one loads them (the rows are not written again).
+TEST(ProjectCli, SessionUsesTheStoredTrees) {
+  const std::string f = scratchPath();
+  ASSERT_EQ(hapticam("project new " + f).code, 0);
+  const std::string part = std::string(HC_SHARED_DIR) + "/data/parts/vtk_cad_42400-IDGH.stl";
+  ASSERT_EQ(hapticam("project add-part " + f + " " + part + " --name blade").code, 0);
+  ASSERT_EQ(hapticam("project add-part " + f + " gen:clamp --fixture").code, 0);
+  ASSERT_EQ(hapticam("project add-tool " + f + " ball:d=6,flute=20,shank=40,holder=30x40 --name ball6").code, 0);
+  auto treeRows = [&f] {
+    std::vector<std::string> rows;
+    sqlite3* db = nullptr;
+    EXPECT_EQ(sqlite3_open_v2(f.c_str(), &db, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+    sqlite3_stmt* s = nullptr;
+    sqlite3_prepare_v2(db, "SELECT mesh_id || ' ' || built || ' ' || length(data) FROM part_trees ORDER BY mesh_id", -1,
+                       &s, nullptr);
+    while (sqlite3_step(s) == SQLITE_ROW) rows.emplace_back(reinterpret_cast<const char*>(sqlite3_column_text(s, 0)));
+    sqlite3_finalize(s);
+    sqlite3_close(db);
+    return rows;
+  };
+  EXPECT_TRUE(treeRows().empty());
+  CliRun r = hapticam("session " + f + " --mode auto --strategy zigzag --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto first = treeRows();
+  EXPECT_EQ(first.size(), 2u); // the part's and the fixture's
+  r = hapticam("session " + f + " --mode auto --strategy zigzag --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(treeRows(), first);
 }
 
 } // namespace
