@@ -354,6 +354,11 @@ size_t TriangleMarker::mark(const Tool& tool, const Vec3& ref, const Vec3& axis,
                             std::vector<uint32_t>& newly) {
   newly.clear();
   m_stats = Stats{};
+  // A NaN would fail every prune test and walk the whole tree.
+  if (!std::isfinite(tolerance) || tolerance < 0)
+    throw InputError("marking", "tolerance " + std::to_string(tolerance) + " is not a finite number >= 0");
+  if (!ref.allFinite() || !axis.allFinite() || !(axis.norm() > 0.5))
+    throw InputError("marking", "posture with a non-finite point or axis, or an axis that is not unit");
   if (m_nodes.empty() || m_full[0]) return 0;
   const Reach r = makeReach(tool, ref, axis, tolerance);
   const double T = r.reach;

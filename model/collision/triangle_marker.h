@@ -56,7 +56,8 @@ public:
 
   // Marks the triangles within tolerance of the cutting portion; newly receives (after clear())
   // those not marked before. Allocates only when newly lacks capacity. Returns newly.size().
-  // Not safe to call from two threads at once on one marker (it updates the marks).
+  // Not safe to call from two threads at once on one marker (it updates the marks). Throws
+  // InputError (marking nothing) for a negative or non-finite tolerance or a non-finite posture.
   size_t mark(const Tool& tool, const Vec3& ref, const Vec3& axis, double tolerance, std::vector<uint32_t>& newly);
 
   bool isMarked(uint32_t triangle) const { return m_marked[triangle] != 0; }

@@ -7,6 +7,7 @@
 #include "brute_force.h"
 #include "io/import/mesh_import.h"
 #include "model/collision/triangle_marker.h"
+#include "model/core/error.h"
 #include "model/geom/shapes.h"
 #include <gtest/gtest.h>
 #include <fstream>
@@ -271,6 +272,24 @@ bool checkSharedPart(const SharedCase& c, unsigned seed) {
 }
 
 } // namespace
+
+TEST(TriangleMarker, BadPostureOrToleranceIsRefusedAndMarksNothing) {
+  const PartModelPtr part = PartModel::build(makeMouldSurface(2000, 60));
+  const Tool tool = parseToolSpec("ball:d=6,flute=12");
+  TriangleMarker marker(part);
+  std::vector<uint32_t> newly{7};
+  const auto p = randomPostures(part->mesh(), 1, 2.9, 10, 5)[0];
+  const double nan = std::nan("");
+  EXPECT_THROW(marker.mark(tool, p.ref, p.axis, nan, newly), InputError);
+  EXPECT_THROW(marker.mark(tool, p.ref, p.axis, -0.1, newly), InputError);
+  EXPECT_THROW(marker.mark(tool, p.ref, p.axis, kInf, newly), InputError);
+  EXPECT_THROW(marker.mark(tool, Vec3(nan, 0, 0), p.axis, 0.05, newly), InputError);
+  EXPECT_THROW(marker.mark(tool, p.ref, Vec3(0, nan, 1), 0.05, newly), InputError);
+  EXPECT_THROW(marker.mark(tool, p.ref, Vec3::Zero(), 0.05, newly), InputError);
+  EXPECT_TRUE(newly.empty());
+  EXPECT_EQ(marker.markedCount(), 0u);
+  EXPECT_GT(marker.mark(tool, p.ref, p.axis, 0.05, newly), 0u); // still usable
+}
 
 // A part whose cached tree is one leaf of 50 triangles (trees from a cache may hold leaves of
 // up to 64): the marker splits it under boxes of its own and still agrees with brute force and
