@@ -698,33 +698,50 @@ inline bool rowRange(const RayPiece& p, double v, double& lo, double& hi) {
   return lo <= hi;
 }
 
-// Stores the hits in the caller's buffer.
+// Stores the hits in the caller's buffer. A hit: family d, ray (u, v), the element's centre tc
+// and the intersected part's mid point tm along the ray, its length dz.
 struct HitSink {
   DexelHit* out;
   size_t capacity;
-  [[gnu::always_inline]] void operator()(DexelQueryResult& res, const Vec3& centre, const Vec3& mid, double depth, bool holder, int d) {
-    if (res.count < capacity) out[res.count++] = DexelHit{centre, mid, depth, holder, uint8_t(d)};
+  [[gnu::always_inline]] void operator()(DexelQueryResult& res, int d, double u, double v, double tc, double tm,
+                                         double dz, bool holder) {
+    if (res.count < capacity)
+      out[res.count++] = DexelHit{familyPoint(d, u, v, tc), familyPoint(d, u, v, tm), dz, holder, uint8_t(d)};
     else res.truncated = true;
   }
 };
 
-// Accumulates eqs. 9-11's sums per portion.
+// Accumulates eqs. 9-11's sums per portion k, in a form with no cross product per hit: with
+// w = dz / |C - mid| and delta = tc - tm (centre = mid + delta e_d),
+//   sum f = W C - P,   sum centre x f = P x C + sum_d e_d x (S_d C - R_d),
+// where W = sum w, P = sum w mid, S_d = sum delta w and R_d = sum delta w mid over family d.
 struct SumSink {
   Vec3 centres[2];
-  Vec3 force[2] = {Vec3::Zero(), Vec3::Zero()};
-  Vec3 moment[2] = {Vec3::Zero(), Vec3::Zero()};
+  double W[2] = {0, 0};
+  Vec3 P[2] = {Vec3::Zero(), Vec3::Zero()};
+  double S[2][3] = {{0, 0, 0}, {0, 0, 0}};
+  Vec3 R[2][3] = {{Vec3::Zero(), Vec3::Zero(), Vec3::Zero()}, {Vec3::Zero(), Vec3::Zero(), Vec3::Zero()}};
   double depth[2] = {0, 0};
   size_t hits[2] = {0, 0};
-  [[gnu::always_inline]] void operator()(DexelQueryResult&, const Vec3& centre, const Vec3& mid, double dz, bool holder, int) {
+  [[gnu::always_inline]] void operator()(DexelQueryResult&, int d, double u, double v, double tc, double tm, double dz,
+                                         bool holder) {
     const int k = holder ? 0 : 1;
-    const Vec3 dir = centres[k] - mid;
-    const double n = dir.norm();
+    const Vec3 mid = familyPoint(d, u, v, tm);
+    const double n = (centres[k] - mid).norm();
     if (!(n > 0)) return;
-    const Vec3 f = (dz / n) * dir;
-    force[k] += f;
-    moment[k] += centre.cross(f);
+    const double w = dz / n, dw = (tc - tm) * w;
+    W[k] += w;
+    P[k] += w * mid;
+    S[k][d] += dw;
+    R[k][d] += dw * mid;
     depth[k] += dz;
     ++hits[k];
+  }
+  Vec3 force(int k) const { return W[k] * centres[k] - P[k]; }
+  Vec3 moment(int k) const {
+    Vec3 m = P[k].cross(centres[k]);
+    for (int d = 0; d < 3; ++d) m += Vec3::Unit(d).cross(S[k][d] * centres[k] - R[k][d]);
+    return m;
   }
 };
 
@@ -842,7 +859,6 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
           if (s1 < dLo) continue;
           if (s0 > dHi) break;
           auto emit = [&](double l, double h, bool holder) {
-            const Vec3 centre = familyPoint(d, u, v, 0.5 * (s0 + s1)), mid = familyPoint(d, u, v, 0.5 * (l + h));
             const double depth = h - l;
             ++res.found;
             if (holder) {
@@ -852,7 +868,7 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
               res.cutterHit = true;
               res.cutterDepthMax = std::max(res.cutterDepthMax, depth);
             }
-            sink(res, centre, mid, depth, holder, d);
+            sink(res, d, u, v, 0.5 * (s0 + s1), 0.5 * (l + h), depth, holder);
           };
           for (int k = 0; k < nm; ++k) {
             const double l = std::max(s0, ivs[k].lo), h = std::min(s1, ivs[k].hi);
@@ -884,8 +900,8 @@ DexelForceSums DexelVolume::interferenceSums(const Tool& tool, const Vec3& ref, 
   const PortionCentres c = portionCentres(tool, ref, axis);
   const SumSink sink = interferenceImpl(tool, ref, axis, stride, SumSink{{c.holder, c.cutter}}, s.query);
   for (int k = 0; k < 2; ++k) {
-    s.force[k] = sink.force[k];
-    s.moment[k] = sink.moment[k];
+    s.force[k] = sink.force(k);
+    s.moment[k] = sink.moment(k);
     s.depth[k] = sink.depth[k];
     s.hits[k] = sink.hits[k];
   }
