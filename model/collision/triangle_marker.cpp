@@ -118,7 +118,8 @@ namespace {
 struct Reach {
   geom::Frustum f;
   Vec3 top = Vec3::Zero();
-  bool segment = false; // ball: the core is the axis segment [f.c0, top]
+  bool segment = false;  // ball: the core is the axis segment [f.c0, top]
+  bool cylinder = false; // flat, bull: a capped cylinder of radius f.r0
   double reach = 0;
   double lo[3] = {}, hi[3] = {}; // box of the region within reach
 };
@@ -129,6 +130,7 @@ Reach makeReach(const Tool& tool, const Vec3& ref, const Vec3& axis, double tole
   r.f = cc.core;
   r.top = cc.core.c0 + cc.core.len * cc.core.a;
   r.segment = cc.core.r0 == 0 && cc.core.r1 == 0;
+  r.cylinder = !r.segment && cc.core.r0 == cc.core.r1;
   r.reach = cc.dilation + tolerance;
   for (int i = 0; i < 3; ++i) {
     const double s = std::sqrt(std::max(0.0, 1.0 - r.f.a[i] * r.f.a[i]));
@@ -141,6 +143,31 @@ Reach makeReach(const Tool& tool, const Vec3& ref, const Vec3& axis, double tole
 
 // Signed distance of p to the core; q (if given) receives its closest boundary point.
 inline double coreDistance(const Reach& r, const Vec3& p, Vec3* q) {
+  if (r.cylinder) {
+    // Capped cylinder (flat and bull cores) in closed form: outside, the distance to the
+    // point clamped into it; inside, the nearest of side, bottom and top.
+    const Vec3 w = p - r.f.c0;
+    const double h = w.dot(r.f.a);
+    const Vec3 radial = w - h * r.f.a;
+    const double rho = radial.norm(), R = r.f.r0, len = r.f.len;
+    if (rho > R || h < 0 || h > len) {
+      const double hc = std::clamp(h, 0.0, len);
+      const Vec3 foot = r.f.c0 + hc * r.f.a + (rho > R ? (R / rho) * radial : radial);
+      if (q) *q = foot;
+      return (p - foot).norm();
+    }
+    const double side = R - rho, bottom = h, top = len - h;
+    if (side <= bottom && side <= top) {
+      if (q) *q = p + (rho > 0 ? (side / rho) * radial : Vec3(side * r.f.a.unitOrthogonal()));
+      return -side;
+    }
+    if (bottom <= top) {
+      if (q) *q = p - bottom * r.f.a;
+      return -bottom;
+    }
+    if (q) *q = p + top * r.f.a;
+    return -top;
+  }
   if (!r.segment) return geom::frustumSdf(r.f, p, q);
   const double t = std::clamp((p - r.f.c0).dot(r.f.a), 0.0, r.f.len);
   const Vec3 foot = r.f.c0 + t * r.f.a;
@@ -427,7 +454,7 @@ size_t TriangleMarker::mark(const Tool& tool, const Vec3& ref, const Vec3& axis,
         const double t = std::clamp((P[k] - r.f.c0).dot(r.f.a), 0.0, r.f.len);
         D[k] = (P[k] - (r.f.c0 + t * r.f.a)).squaredNorm();
       } else {
-        D[k] = geom::frustumSdf(r.f, P[k]);
+        D[k] = coreDistance(r, P[k], nullptr);
       }
     }
     bool all = true;
