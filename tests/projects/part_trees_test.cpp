@@ -317,11 +317,24 @@ TEST(PartTrees, BigBlobLoadsOnTwoThreads) {
   std::string note;
   Project::open(path).loadPartModel(id, {}, &note);
   ASSERT_EQ(note, "trees missing: rebuilt and stored");
-  Project p = Project::open(path);
-  const PartModelPtr m = p.loadPartModel(id, {}, &note);
-  EXPECT_EQ(note, "trees loaded");
-  EXPECT_GT(encodeTrees(m->exportTrees()).size(), size_t(4) << 20);
-  expectSameAsBuilt(*m, mesh);
+  {
+    Project p = Project::open(path);
+    const PartModelPtr m = p.loadPartModel(id, {}, &note);
+    EXPECT_EQ(note, "trees loaded");
+    EXPECT_GT(encodeTrees(m->exportTrees()).size(), size_t(4) << 20);
+    expectSameAsBuilt(*m, mesh);
+  }
+  // Read-only, the same way, and the file stays as it was, byte for byte.
+  const std::string before = fileBytes(path);
+  {
+    OpenOptions ro;
+    ro.readOnly = true;
+    Project p = Project::open(path, ro);
+    const PartModelPtr m = p.loadPartModel(id, {}, &note);
+    EXPECT_EQ(note, "trees loaded");
+    EXPECT_EQ(m->mesh().triangles, mesh.triangles);
+  }
+  EXPECT_EQ(fileBytes(path), before);
 }
 
 // A blob of the first format in a file (what the previous build stored) is used as it is.
