@@ -1,12 +1,13 @@
 // hapticam bench collision PART --tool SPEC [--postures N] [--k 26] [--brute N] [--fcl-distance N]
-//   [--tolerance MM] [--no-fcl] [--json]
+//   [--tolerance MM] [--no-fcl] [--profile] [--json]
 // Random postures near the surface (reference point offset by r along the surface normal of a
 // random surface point, axis within 60 deg of the normal, fixed seed). Times each query kind on
 // the same postures and prints median, p99 and max microseconds per query: exact (boolean and
 // distance), points, gouge, triangle marking, brute force (all points, all triangles; on the
 // first --brute postures), and FCL 0.7 (BVHModel<OBBRSS> and BVHModel<KDOP<24>> against
 // fcl::Cylinder for each shank/holder segment; distance on the first --fcl-distance postures),
-// then how often they agree.
+// then how often they agree. --profile lists the slowest 1% of points queries with the tree nodes
+// and points each tested (on stderr).
 #include "app/bench_timing.h"
 #include "app/command.h"
 #include "app/part_source.h"
@@ -127,6 +128,7 @@ int runBenchCollision(Args& a) {
   const double tolerance = a.number("tolerance", 0.05);
   const bool json = a.flag("json");
   const bool noFcl = a.flag("no-fcl");
+  const bool profile = a.flag("profile");
   a.finish();
   if (!toolText) throw InputError("argument", "--tool SPEC is required (e.g. ball:d=6,flute=20,shank=40)");
   if (n < 1 || n > 10000000) throw InputError("argument", "--postures must be 1..10000000");
@@ -168,15 +170,23 @@ int runBenchCollision(Args& a) {
   }
   std::vector<char> exBool(postures.size()), ptsHit(postures.size());
   std::vector<double> exClear(postures.size());
+  std::vector<uint32_t> ptsNodes(postures.size()), ptsTested(postures.size());
+  std::vector<int> exSegment(postures.size());
   size_t marked = 0;
   for (size_t i = 0; i < postures.size(); ++i) {
     const Posture& p = postures[i];
     exBool[i] = timed(sBool, [&] { return hc::exactQuery(*part, tool, p.ref, p.axis, boolReq).collides; });
-    exClear[i] = timed(sDist, [&] { return hc::exactQuery(*part, tool, p.ref, p.axis).clearance; });
+    exClear[i] = timed(sDist, [&] {
+      const hc::ExactResult r = hc::exactQuery(*part, tool, p.ref, p.axis);
+      exSegment[i] = r.segment;
+      return r.clearance;
+    });
     ptsHit[i] = timed(sPts, [&] {
       hc::pointsQuery(*part, tool, p.ref, p.axis, ptsReq, ptsRes);
       return ptsRes.collides;
     });
+    ptsNodes[i] = ptsRes.nodesVisited;
+    ptsTested[i] = ptsRes.pointsTested;
     timed(sGouge, [&] { return hc::gougeQuery(*part, tool, p.ref, p.axis).depth; });
     marked += timed(sMark, [&] { return marker.mark(tool, p.ref, p.axis, tolerance, newly); });
   }
@@ -273,6 +283,50 @@ int runBenchCollision(Args& a) {
   }
 #endif
 
+  if (profile) {
+    // The slowest 1% of points queries (at least 5) with their work counts, and the medians of
+    // the counts over all postures for comparison.
+    std::vector<size_t> order(postures.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::sort(order.begin(), order.end(), [&](size_t x, size_t y) { return sPts.us[x] > sPts.us[y]; });
+    const size_t nSlow = std::min(order.size(), std::max<size_t>(5, order.size() / 100));
+    auto median = [](std::vector<uint32_t> v) {
+      std::sort(v.begin(), v.end());
+      return v.empty() ? 0u : v[v.size() / 2];
+    };
+    std::fprintf(stderr, "points profile: median over all postures: %u nodes, %u points tested\n", median(ptsNodes),
+                 median(ptsTested));
+    for (int pass = 0; pass < 2; ++pass) {
+      Stat alone{"alone", {}, {}};
+      for (const Posture& p : postures)
+        timed(alone, [&] {
+          hc::pointsQuery(*part, tool, p.ref, p.axis, ptsReq, ptsRes);
+          return ptsRes.collides;
+        });
+      std::vector<size_t> slowest;
+      for (size_t i = 0; i < alone.us.size(); ++i)
+        if (alone.us[i] > 20) slowest.push_back(i);
+      std::fprintf(stderr, "points alone, pass %d: median %.2f p99 %.2f max %.2f us; over 20 us:", pass, alone.pct(0.5),
+                   alone.pct(0.99), alone.max());
+      for (size_t i : slowest) std::fprintf(stderr, " %zu (%.0f)", i, alone.us[i]);
+      std::fprintf(stderr, "\n");
+    }
+    std::fprintf(stderr, "%8s %10s %10s %8s %10s %10s %12s %8s\n", "posture", "us", "rerun_min", "collides", "nodes",
+                 "points", "clearance", "segment");
+    for (size_t r = 0; r < nSlow; ++r) {
+      const size_t i = order[r];
+      // The same query again, 5 times with warm caches: the least time is its work without the
+      // machine's noise.
+      Stat again{"again", {}, {}};
+      for (int rep = 0; rep < 5; ++rep)
+        timed(again, [&] {
+          hc::pointsQuery(*part, tool, postures[i].ref, postures[i].axis, ptsReq, ptsRes);
+          return ptsRes.collides;
+        });
+      std::fprintf(stderr, "%8zu %10.2f %10.2f %8d %10u %10u %12.4f %8d\n", i, sPts.us[i], again.pct(0.0),
+                   int(ptsHit[i]), ptsNodes[i], ptsTested[i], exClear[i], exSegment[i]);
+    }
+  }
   if (json) {
     nlohmann::json j;
     j["part"] = partArg;
@@ -323,7 +377,7 @@ int runBenchCollision(Args& a) {
 hc::app::CommandRegistrar s_reg{
     {"bench collision", "time the collision queries (exact, points, marking, brute force, FCL)",
      "bench collision PART --tool SPEC [--postures N] [--k 26] [--brute N] [--fcl-distance N] "
-     "[--tolerance MM] [--no-fcl] [--json]",
+     "[--tolerance MM] [--no-fcl] [--profile] [--json]",
      runBenchCollision}};
 
 } // namespace

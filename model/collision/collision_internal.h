@@ -7,6 +7,31 @@
 
 namespace hc::detail {
 
+// The point tree laid out again for the point query (derived from the tree at load, never
+// stored): the two children of an inner node share one 64-byte record (their boxes, the axes'
+// slab pairs of the k-DOP tree, and their links), so testing both costs one cache line, and the
+// mesh points are copied in leaf order, so a leaf's points are contiguous. Subtrees of at most
+// kLeafPoints points become leaves.
+struct PointLayout {
+  static constexpr uint32_t kLeafPoints = 8;
+  struct alignas(64) Pair {
+    float lo[2][3];
+    float hi[2][3];
+    uint32_t link[2];  // inner child: index of its own children's Pair; leaf: first index into points
+    uint32_t count[2]; // leaf: number of points (> 0); inner: 0
+  };
+  std::vector<Pair> pairs;
+  float rootLo[3] = {}, rootHi[3] = {};
+  uint32_t rootLink = 0, rootCount = 0; // as Pair::link / count for the root
+  std::vector<Vec3> points;     // mesh points in leaf order
+  std::vector<uint32_t> index;  // mesh index of points[i]
+  bool empty() const { return points.empty(); }
+  size_t memoryBytes() const {
+    return pairs.size() * sizeof(Pair) + points.size() * sizeof(Vec3) + index.size() * sizeof(uint32_t);
+  }
+};
+
+
 // A frustum with its k-DOP extents along the tree directions (for node culling).
 struct FrustumCtx {
   geom::Frustum f;

@@ -397,48 +397,163 @@ bool exactCollides(const PartModel& part, const Tool& tool, const Vec3& ref, con
   return exactQuery(part, tool, ref, axis, req).collides;
 }
 
+namespace {
+
+// The tool body (coaxial cylinders and cones) in the workpiece frame, for the point query: a
+// point p is inside when its axial coordinate h = (p - tip).a lies strictly inside some
+// segment's [s0, s1] and its distance rho from the axis is below that segment's radius at h,
+// which is where frustumSdf < 0 (seed 000 §4: a mesh point inside shank + holder).
+struct PointBody {
+  Vec3 tip = Vec3::Zero(), a = Vec3::UnitZ(), absA = Vec3::UnitZ();
+  int ns = 0;
+  double s0[kMaxBodySegments], s1[kMaxBodySegments], r0[kMaxBodySegments], slope[kMaxBodySegments];
+  double smin = kInf, smax = -kInf;
+
+  PointBody(const BodySegment* segs, int n, const Vec3& tipIn, const Vec3& axis)
+      : tip(tipIn), a(axis), absA(axis.cwiseAbs()), ns(n) {
+    for (int i = 0; i < n; ++i) {
+      s0[i] = segs[i].s0;
+      s1[i] = segs[i].s1;
+      r0[i] = segs[i].r0;
+      const double len = segs[i].s1 - segs[i].s0;
+      slope[i] = len > 0 ? (segs[i].r1 - segs[i].r0) / len : 0.0;
+      smin = std::min(smin, s0[i]);
+      smax = std::max(smax, s1[i]);
+    }
+  }
+  double radiusAt(int i, double h) const { return r0[i] + slope[i] * (h - s0[i]); }
+
+  bool contains(const Vec3& p) const {
+    const Vec3 w = p - tip;
+    const double h = w.dot(a);
+    if (!(h > smin && h < smax)) return false;
+    const double rho2 = (w - h * a).squaredNorm();
+    for (int i = 0; i < ns; ++i) {
+      if (!(h > s0[i] && h < s1[i])) continue;
+      const double r = radiusAt(i, h);
+      if (rho2 < r * r) return true;
+    }
+    return false;
+  }
+
+  // What the box [lo, hi] may hold: 0 no point inside the body, 1 perhaps, 2 only points
+  // strictly inside it. depth (when 1) is an upper bound of the depth of a point of the box
+  // inside the body (for ordering: deeper first).
+  int classify(const float* lo, const float* hi, double& depth) const {
+    // The box in the tool's frame: its range of h, and a lower bound of rho from the box's
+    // support along the radial direction e of its centre (rho(x) >= e.(x - tip) for any unit
+    // e normal to the axis); rho over the box is at most rho(centre) + the half diagonal.
+    const Vec3 c(0.5 * (double(lo[0]) + hi[0]), 0.5 * (double(lo[1]) + hi[1]), 0.5 * (double(lo[2]) + hi[2]));
+    const Vec3 hb(0.5 * (double(hi[0]) - lo[0]), 0.5 * (double(hi[1]) - lo[1]), 0.5 * (double(hi[2]) - lo[2]));
+    const Vec3 w = c - tip;
+    const double hc = w.dot(a);
+    const double hr = hb.dot(absA);
+    const double hlo = hc - hr, hhi = hc + hr;
+    if (!(hhi > smin && hlo < smax)) return 0;
+    const Vec3 rv = w - hc * a;
+    const double rho = rv.norm();
+    const double hn = hb.norm();
+    const double rr = rho > 1e-300 ? hb.dot(rv.cwiseAbs()) / rho : hn;
+    const double rhoMin = rho - rr, rhoMax = rho + hn;
+    // The (h, rho) rectangle [hlo, hhi] x [rhoMin, rhoMax] against each segment's profile.
+    double best = 0;
+    for (int i = 0; i < ns; ++i) {
+      if (!(hhi > s0[i] && hlo < s1[i])) continue;
+      const double ra = radiusAt(i, std::max(hlo, s0[i])), rb = radiusAt(i, std::min(hhi, s1[i]));
+      const double d = std::min({std::max(ra, rb) - rhoMin, hhi - s0[i], s1[i] - hlo});
+      if (!(d > 0)) continue;
+      if (hlo > s0[i] && hhi < s1[i] && rhoMax < std::min(ra, rb)) return 2;
+      best = std::max(best, d);
+    }
+    depth = best;
+    return best > 0 ? 1 : 0;
+  }
+};
+
+} // namespace
+
 void pointsQuery(const PartModel& part, const Tool& tool, const Vec3& ref, const Vec3& axis,
                  const PointsRequest& request, PointsResult& result) {
   result.collides = false;
   result.firstPoint = -1;
   result.points.clear();
+  result.nodesVisited = 0;
+  result.pointsTested = 0;
   BodySegment segs[kMaxBodySegments];
   const int ns = tool.bodySegmentsInto(segs);
-  const Vec3 tip = ref - tool.referenceHeight() * axis;
-  const KdopTree& tree = part.pointTree();
-  if (tree.empty() || ns == 0) return;
-  detail::FrustumCtx ctx[kMaxBodySegments];
-  for (int i = 0; i < ns; ++i) detail::makeCtx(ctx[i], detail::segmentFrustum(segs[i], tip, axis), tree.k());
-  const auto& nodes = tree.nodes();
-  const auto& prims = tree.primIndices();
-  const auto& verts = part.mesh().vertices;
-  uint32_t stack[128];
+  const detail::PointLayout& L = part.pointLayout();
+  if (L.empty() || ns == 0) return;
+  const PointBody body(segs, ns, ref - tool.referenceHeight() * axis, axis);
+  const bool all = request.want == PointsRequest::Want::All;
+  // A node: a leaf (count > 0: points [link, link + count)) or an inner node (count 0: its
+  // children in pairs[link]).
+  struct Ref {
+    uint32_t link, count;
+  };
+  // A point found inside: true when the query is done.
+  auto found = [&](uint32_t j) {
+    const uint32_t p = L.index[j];
+    result.collides = true;
+    if (result.firstPoint < 0) result.firstPoint = int32_t(p);
+    if (!all) return true;
+    result.points.push_back(p);
+    return false;
+  };
+  // Every point under the node is inside: report them all (All) or the first one.
+  auto wholeNode = [&](Ref r) {
+    Ref stack[128];
+    int sp = 0;
+    stack[sp++] = r;
+    while (sp > 0) {
+      const Ref e = stack[--sp];
+      if (e.count != 0) {
+        for (uint32_t j = e.link; j < e.link + e.count; ++j)
+          if (found(j)) return true;
+        continue;
+      }
+      const detail::PointLayout::Pair& pr = L.pairs[e.link];
+      stack[sp++] = Ref{pr.link[1], pr.count[1]};
+      stack[sp++] = Ref{pr.link[0], pr.count[0]};
+    }
+    return false;
+  };
+  double depth = 0;
+  ++result.nodesVisited;
+  const int rootClass = body.classify(L.rootLo, L.rootHi, depth);
+  if (rootClass == 0) return;
+  if (rootClass == 2) {
+    wholeNode(Ref{L.rootLink, L.rootCount});
+    return;
+  }
+  // Depth first; of two live children the one that may hold deeper points is searched first,
+  // so a boolean query meets a point inside early.
+  Ref stack[128];
   int sp = 0;
-  stack[sp++] = 0;
+  stack[sp++] = Ref{L.rootLink, L.rootCount};
   while (sp > 0) {
-    const uint32_t n = stack[--sp];
-    uint32_t live = 0; // bit i: segment i may contain points of this node
-    for (int i = 0; i < ns; ++i)
-      if (detail::nodeBound(tree, n, ctx[i], 0.0) < 0) live |= 1u << i;
-    if (!live) continue;
-    const KdopTree::Node& nd = nodes[n];
-    if (nd.count == 0) {
-      stack[sp++] = nd.first + 1;
-      stack[sp++] = nd.first;
+    const Ref e = stack[--sp];
+    if (e.count != 0) {
+      for (uint32_t j = e.link; j < e.link + e.count; ++j) {
+        ++result.pointsTested;
+        if (body.contains(L.points[j]) && found(j)) return;
+      }
       continue;
     }
-    for (uint32_t j = nd.first; j < nd.first + nd.count; ++j) {
-      const uint32_t p = prims[j];
-      for (int i = 0; i < ns; ++i) {
-        if (!(live & (1u << i))) continue;
-        if (geom::frustumSdf(ctx[i].f, verts[p]) < 0) {
-          result.collides = true;
-          if (result.firstPoint < 0) result.firstPoint = int32_t(p);
-          if (request.want != PointsRequest::Want::All) return;
-          result.points.push_back(p);
-          break;
-        }
-      }
+    const detail::PointLayout::Pair& pr = L.pairs[e.link];
+    double d0 = 0, d1 = 0;
+    result.nodesVisited += 2;
+    const int c0 = body.classify(pr.lo[0], pr.hi[0], d0), c1 = body.classify(pr.lo[1], pr.hi[1], d1);
+    const Ref r0{pr.link[0], pr.count[0]}, r1{pr.link[1], pr.count[1]};
+    if (c0 == 2 && wholeNode(r0)) return;
+    if (c1 == 2 && wholeNode(r1)) return;
+    if (c0 == 1 && c1 == 1) {
+      const bool firstA = d0 >= d1;
+      stack[sp++] = firstA ? r1 : r0;
+      stack[sp++] = firstA ? r0 : r1;
+    } else if (c0 == 1) {
+      stack[sp++] = r0;
+    } else if (c1 == 1) {
+      stack[sp++] = r1;
     }
   }
 }

@@ -45,6 +45,10 @@ struct PointsResult {
   bool collides = false;
   int32_t firstPoint = -1;
   std::vector<uint32_t> points; // filled for Want::All
+  // Work counters of the last query (for profiling): tree nodes whose bounds were tested and
+  // mesh points tested against the body.
+  uint32_t nodesVisited = 0;
+  uint32_t pointsTested = 0;
 };
 void pointsQuery(const PartModel& part, const Tool& tool, const Vec3& ref, const Vec3& axis,
                  const PointsRequest& request, PointsResult& result);

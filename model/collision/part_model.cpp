@@ -1,6 +1,8 @@
 #include "model/collision/part_model.h"
+#include "model/collision/collision_internal.h"
 #include "model/collision/frustum_geometry.h"
 #include "model/core/error.h"
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <thread>
@@ -31,6 +33,7 @@ PartModel::PartModel(TriMesh mesh, PartModelTrees trees, const std::string& what
   m_triangleTree = KdopTree::fromData(std::move(trees.triangles), m_mesh.triangles.size(), true, what + " (triangle tree)");
   if (!trees.points.nodes.empty())
     m_pointTree = KdopTree::fromData(std::move(trees.points), m_mesh.vertices.size(), false, what + " (point tree)");
+  layOutPoints();
   HC_ASSERT(m_triangleTree.depth() < 120, "k-DOP tree too deep");
 }
 
@@ -60,7 +63,85 @@ PartModel::PartModel(TriMesh mesh, const PartModelOptions& options) : m_mesh(std
     m_triangleTree.buildTriangles(m_mesh.vertices, m_mesh.triangles, options.k);
     if (options.buildPointTree) m_pointTree.buildPoints(m_mesh.vertices, options.k);
   }
+  layOutPoints();
   HC_ASSERT(m_triangleTree.depth() < 120, "k-DOP tree too deep");
+}
+
+void PartModel::layOutPoints() {
+  auto layout = std::make_shared<detail::PointLayout>();
+  m_pointLayout = layout;
+  detail::PointLayout& L = *layout;
+  const KdopTree& tree = m_pointTree;
+  if (tree.empty()) return;
+  const auto& nodes = tree.nodes();
+  const auto& prims = tree.primIndices();
+  const size_t nn = nodes.size();
+  // Each subtree's primitive range [begin, end) and whether it is contiguous (always for trees
+  // built here; checked, as the tree may come from stored data): children have larger indices.
+  std::vector<uint32_t> begin(nn), end(nn);
+  std::vector<uint8_t> contiguous(nn);
+  for (size_t i = nn; i-- > 0;) {
+    const KdopTree::Node& nd = nodes[i];
+    if (nd.count != 0) {
+      begin[i] = nd.first;
+      end[i] = nd.first + nd.count;
+      contiguous[i] = 1;
+      continue;
+    }
+    const uint32_t a = nd.first, b = nd.first + 1;
+    begin[i] = std::min(begin[a], begin[b]);
+    end[i] = std::max(end[a], end[b]);
+    contiguous[i] = contiguous[a] && contiguous[b] && (end[a] == begin[b] || end[b] == begin[a]);
+  }
+  L.points.resize(prims.size());
+  L.index = prims;
+  for (size_t j = 0; j < prims.size(); ++j) L.points[j] = m_mesh.vertices[prims[j]];
+  auto isLeaf = [&](uint32_t n) {
+    return nodes[n].count != 0 || (contiguous[n] && end[n] - begin[n] <= detail::PointLayout::kLeafPoints);
+  };
+  auto box = [&](uint32_t n, float* lo, float* hi) {
+    const float* s = tree.slabs(n);
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = s[2 * a];
+      hi[a] = s[2 * a + 1];
+    }
+  };
+  box(0, L.rootLo, L.rootHi);
+  if (isLeaf(0)) {
+    L.rootLink = begin[0];
+    L.rootCount = end[0] - begin[0];
+    return;
+  }
+  // Depth first from the root, each inner node's children record placed when first reached.
+  L.pairs.reserve(nn / 2 + 1);
+  struct Item {
+    uint32_t node, pair; // an inner node of the tree and the record of its children
+  };
+  std::vector<Item> stack;
+  L.rootLink = 0;
+  L.rootCount = 0;
+  L.pairs.emplace_back();
+  stack.push_back(Item{0, 0});
+  while (!stack.empty()) {
+    const Item it = stack.back();
+    stack.pop_back();
+    const uint32_t first = nodes[it.node].first;
+    for (int c = 1; c >= 0; --c) {
+      const uint32_t ch = first + uint32_t(c);
+      detail::PointLayout::Pair& pr = L.pairs[it.pair];
+      box(ch, pr.lo[c], pr.hi[c]);
+      if (isLeaf(ch)) {
+        pr.link[c] = begin[ch];
+        pr.count[c] = end[ch] - begin[ch];
+      } else {
+        const uint32_t id = uint32_t(L.pairs.size());
+        pr.link[c] = id;
+        pr.count[c] = 0;
+        L.pairs.emplace_back();
+        stack.push_back(Item{ch, id});
+      }
+    }
+  }
 }
 
 namespace {

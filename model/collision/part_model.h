@@ -28,6 +28,10 @@ struct PartModelTrees {
   KdopTree::Data points; // empty arrays when the model has no point tree
 };
 
+namespace detail {
+struct PointLayout; // the point tree laid out for the point query (collision_internal.h)
+}
+
 class PartModel {
 public:
   static std::shared_ptr<const PartModel> build(TriMesh mesh, const PartModelOptions& options = {});
@@ -44,6 +48,7 @@ public:
   const std::vector<Vec3>& vertexNormals() const { return m_vertexNormals; }
   const KdopTree& triangleTree() const { return m_triangleTree; }
   const KdopTree& pointTree() const { return m_pointTree; }
+  const detail::PointLayout& pointLayout() const { return *m_pointLayout; }
   const Box3& bounds() const { return m_bounds; }
 
   // Appends to out the triangles whose bounding volume meets the ball (centre, radius).
@@ -58,11 +63,13 @@ public:
 
 private:
   void checkMeshAndDerive();
+  void layOutPoints();
   TriMesh m_mesh;
   std::vector<Vec3> m_faceNormals;
   std::vector<Vec3> m_vertexNormals;
   KdopTree m_triangleTree;
   KdopTree m_pointTree;
+  std::shared_ptr<const detail::PointLayout> m_pointLayout; // never null after construction
   Box3 m_bounds;
 };
 
