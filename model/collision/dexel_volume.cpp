@@ -699,49 +699,60 @@ inline bool rowRange(const RayPiece& p, double v, double& lo, double& hi) {
 }
 
 // Stores the hits in the caller's buffer. A hit: family d, ray (u, v), the element's centre tc
-// and the intersected part's mid point tm along the ray, its length dz.
+// and the intersected part's mid point tm along the ray, its length dz. The sinks keep their
+// state in plain members (no indexing by portion or family per hit) so that it stays in
+// registers across the traversal.
 struct HitSink {
   DexelHit* out;
   size_t capacity;
-  [[gnu::always_inline]] void operator()(DexelQueryResult& res, int d, double u, double v, double tc, double tm,
-                                         double dz, bool holder) {
-    if (res.count < capacity)
-      out[res.count++] = DexelHit{familyPoint(d, u, v, tc), familyPoint(d, u, v, tm), dz, holder, uint8_t(d)};
-    else res.truncated = true;
+  size_t count = 0;
+  bool truncated = false;
+  void endFamily(int) {}
+  [[gnu::always_inline]] void operator()(int d, double u, double v, double tc, double tm, double dz, bool holder) {
+    if (count < capacity) out[count++] = DexelHit{familyPoint(d, u, v, tc), familyPoint(d, u, v, tm), dz, holder, uint8_t(d)};
+    else truncated = true;
   }
 };
 
-// Accumulates eqs. 9-11's sums per portion k, in a form with no cross product per hit: with
+// Accumulates eqs. 9-11's sums per portion, in a form with no cross product per hit: with
 // w = dz / |C - mid| and delta = tc - tm (centre = mid + delta e_d),
 //   sum f = W C - P,   sum centre x f = P x C + sum_d e_d x (S_d C - R_d),
 // where W = sum w, P = sum w mid, S_d = sum delta w and R_d = sum delta w mid over family d.
 struct SumSink {
-  Vec3 centres[2];
-  double W[2] = {0, 0};
-  Vec3 P[2] = {Vec3::Zero(), Vec3::Zero()};
-  double S[2][3] = {{0, 0, 0}, {0, 0, 0}};
-  Vec3 R[2][3] = {{Vec3::Zero(), Vec3::Zero(), Vec3::Zero()}, {Vec3::Zero(), Vec3::Zero(), Vec3::Zero()}};
-  double depth[2] = {0, 0};
-  size_t hits[2] = {0, 0};
-  [[gnu::always_inline]] void operator()(DexelQueryResult&, int d, double u, double v, double tc, double tm, double dz,
-                                         bool holder) {
-    const int k = holder ? 0 : 1;
-    const Vec3 mid = familyPoint(d, u, v, tm);
-    const double n = (centres[k] - mid).norm();
-    if (!(n > 0)) return;
-    const double w = dz / n, dw = (tc - tm) * w;
-    W[k] += w;
-    P[k] += w * mid;
-    S[k][d] += dw;
-    R[k][d] += dw * mid;
-    depth[k] += dz;
-    ++hits[k];
+  struct Portion {
+    Vec3 C = Vec3::Zero();
+    double W = 0, S = 0, depth = 0; // S, R: the current family's
+    Vec3 P = Vec3::Zero(), R = Vec3::Zero();
+    size_t hits = 0;
+    Vec3 moment = Vec3::Zero(); // the families done: sum_d e_d x (S_d C - R_d)
+    [[gnu::always_inline]] void add(const Vec3& mid, double delta, double dz) {
+      const double n = (C - mid).norm();
+      if (!(n > 0)) return;
+      const double w = dz / n, dw = delta * w;
+      W += w;
+      P += w * mid;
+      S += dw;
+      R += dw * mid;
+      depth += dz;
+      ++hits;
+    }
+    void endFamily(int d) {
+      moment += Vec3::Unit(d).cross(S * C - R);
+      S = 0;
+      R = Vec3::Zero();
+    }
+    Vec3 force() const { return W * C - P; }
+    Vec3 totalMoment() const { return P.cross(C) + moment; }
+  };
+  Portion holder, cutter;
+  void endFamily(int d) {
+    holder.endFamily(d);
+    cutter.endFamily(d);
   }
-  Vec3 force(int k) const { return W[k] * centres[k] - P[k]; }
-  Vec3 moment(int k) const {
-    Vec3 m = P[k].cross(centres[k]);
-    for (int d = 0; d < 3; ++d) m += Vec3::Unit(d).cross(S[k][d] * centres[k] - R[k][d]);
-    return m;
+  [[gnu::always_inline]] void operator()(int d, double u, double v, double tc, double tm, double dz, bool isHolder) {
+    const Vec3 mid = familyPoint(d, u, v, tm);
+    if (isHolder) holder.add(mid, tc - tm, dz);
+    else cutter.add(mid, tc - tm, dz);
   }
 };
 
@@ -858,7 +869,7 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
           const double s0 = sg[s].t0, s1 = sg[s].t1;
           if (s1 < dLo) continue;
           if (s0 > dHi) break;
-          auto emit = [&](double l, double h, bool holder) {
+          auto emit = [&](double l, double h, bool holder) __attribute__((always_inline)) {
             const double depth = h - l;
             ++res.found;
             if (holder) {
@@ -868,7 +879,7 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
               res.cutterHit = true;
               res.cutterDepthMax = std::max(res.cutterDepthMax, depth);
             }
-            sink(res, d, u, v, 0.5 * (s0 + s1), 0.5 * (l + h), depth, holder);
+            sink(d, u, v, 0.5 * (s0 + s1), 0.5 * (l + h), depth, holder);
           };
           for (int k = 0; k < nm; ++k) {
             const double l = std::max(s0, ivs[k].lo), h = std::min(s1, ivs[k].hi);
@@ -881,6 +892,7 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
         }
       }
     }
+    sink.endFamily(d);
   }
   resOut = res;
   return sink;
@@ -889,7 +901,9 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
 DexelQueryResult DexelVolume::interference(const Tool& tool, const Vec3& ref, const Vec3& axis, DexelHit* out,
                                            size_t capacity, int stride) const noexcept {
   DexelQueryResult res;
-  interferenceImpl(tool, ref, axis, stride, HitSink{out, out ? capacity : 0}, res);
+  const HitSink sink = interferenceImpl(tool, ref, axis, stride, HitSink{out, out ? capacity : 0}, res);
+  res.count = sink.count;
+  res.truncated = sink.truncated;
   return res;
 }
 
@@ -898,12 +912,16 @@ DexelForceSums DexelVolume::interferenceSums(const Tool& tool, const Vec3& ref, 
   DexelForceSums s;
   if (!(axis.norm() > 0) || !axis.allFinite() || !ref.allFinite()) return s;
   const PortionCentres c = portionCentres(tool, ref, axis);
-  const SumSink sink = interferenceImpl(tool, ref, axis, stride, SumSink{{c.holder, c.cutter}}, s.query);
+  SumSink init;
+  init.holder.C = c.holder;
+  init.cutter.C = c.cutter;
+  const SumSink sink = interferenceImpl(tool, ref, axis, stride, init, s.query);
+  const SumSink::Portion* portions[2] = {&sink.holder, &sink.cutter};
   for (int k = 0; k < 2; ++k) {
-    s.force[k] = sink.force(k);
-    s.moment[k] = sink.moment(k);
-    s.depth[k] = sink.depth[k];
-    s.hits[k] = sink.hits[k];
+    s.force[k] = portions[k]->force();
+    s.moment[k] = portions[k]->totalMoment();
+    s.depth[k] = portions[k]->depth;
+    s.hits[k] = portions[k]->hits;
   }
   return s;
 }
