@@ -1,6 +1,7 @@
 #include "model/collision/triangle_marker.h"
 #include "model/collision/collision_internal.h"
 #include "model/core/error.h"
+#include "model/core/float_round.h"
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -194,17 +195,6 @@ struct Quantiser {
   }
 };
 
-float roundUp(double v) {
-  float f = float(v);
-  if (double(f) < v) f = std::nextafter(f, std::numeric_limits<float>::infinity());
-  return f;
-}
-float roundDown(double v) {
-  float f = float(v);
-  if (double(f) > v) f = std::nextafter(f, -std::numeric_limits<float>::infinity());
-  return f;
-}
-
 // Margin [mm] for bounds computed in double from exact float data (their rounding only).
 constexpr double kSlack = 1e-9;
 
@@ -286,8 +276,8 @@ void TriangleMarker::build() {
             hi[a] = std::max(hi[a], mesh.corner(m_ids[j], c)[a]);
           }
       for (int a = 0; a < 3; ++a) {
-        nd.lo[a] = roundDown(lo[a]);
-        nd.hi[a] = roundUp(hi[a]);
+        nd.lo[a] = floatAtMost(lo[a]);
+        nd.hi[a] = floatAtLeast(hi[a]);
       }
     }
     const float* ns = e.tree != kNone ? tree.normalSlab(e.tree) : nullptr;
@@ -328,7 +318,7 @@ void TriangleMarker::build() {
       for (uint32_t j = e.begin; j < e.end; ++j)
         for (uint32_t v : mesh.triangles[m_ids[j]])
           m_leaves.push_back(uint8_t(std::find(verts.begin(), verts.end(), v) - verts.begin()));
-      nd.eps = roundUp(dev * (1.0 + 1e-6) + kSlack);
+      nd.eps = floatAtLeast(dev * (1.0 + 1e-6) + kSlack);
       continue;
     }
     const uint32_t c = m_nodeCount;
