@@ -4,9 +4,9 @@
 // random surface point, axis within 60 deg of the normal, fixed seed). Times each query kind on
 // the same postures and prints median, p99 and max microseconds per query: exact (boolean and
 // distance), points, gouge, triangle marking, brute force (all points, all triangles; on the
-// first --brute postures), and FCL 0.7 (BVHModel<OBBRSS> and BVHModel<KDOP<24>> against
-// fcl::Cylinder for each shank/holder segment; distance on the first --fcl-distance postures),
-// then how often they agree. --profile lists the slowest 1% of points queries with the tree nodes
+// first --brute postures), the points query's former k-DOP walk (points_kdop_tree), and FCL 0.7
+// (BVHModel<OBBRSS> and BVHModel<KDOP<24>> against fcl::Cylinder for each shank/holder segment;
+// distance on the first --fcl-distance postures), then how often they agree. --profile lists the slowest 1% of points queries with the tree nodes
 // and points each tested (on stderr).
 #include "app/bench_timing.h"
 #include "app/command.h"
@@ -118,6 +118,42 @@ double bruteTriangles(const hc::PartModel& part, const hc::detail::FrustumCtx* c
   return best;
 }
 
+// The points query as it was before the point layout (the baseline row points_kdop_tree): a
+// depth-first walk of the k-DOP point tree, each node's bound against each segment's frustum
+// (nodeBound), each leaf point against each live segment.
+bool pointsKdopTree(const hc::PartModel& part, const hc::Tool& tool, const Vec3& ref, const Vec3& axis) {
+  hc::BodySegment segs[hc::kMaxBodySegments];
+  const int ns = tool.bodySegmentsInto(segs);
+  const Vec3 tip = ref - tool.referenceHeight() * axis;
+  const hc::KdopTree& tree = part.pointTree();
+  if (tree.empty() || ns == 0) return false;
+  hc::detail::FrustumCtx ctx[hc::kMaxBodySegments];
+  for (int i = 0; i < ns; ++i) hc::detail::makeCtx(ctx[i], hc::detail::segmentFrustum(segs[i], tip, axis), tree.k());
+  const auto& nodes = tree.nodes();
+  const auto& prims = tree.primIndices();
+  const auto& verts = part.mesh().vertices;
+  uint32_t stack[128];
+  int sp = 0;
+  stack[sp++] = 0;
+  while (sp > 0) {
+    const uint32_t n = stack[--sp];
+    uint32_t live = 0;
+    for (int i = 0; i < ns; ++i)
+      if (hc::detail::nodeBound(tree, n, ctx[i], 0.0) < 0) live |= 1u << i;
+    if (!live) continue;
+    const hc::KdopTree::Node& nd = nodes[n];
+    if (nd.count == 0) {
+      stack[sp++] = nd.first + 1;
+      stack[sp++] = nd.first;
+      continue;
+    }
+    for (uint32_t j = nd.first; j < nd.first + nd.count; ++j)
+      for (int i = 0; i < ns; ++i)
+        if ((live & (1u << i)) && hc::geom::frustumSdf(ctx[i].f, verts[prims[j]]) < 0) return true;
+  }
+  return false;
+}
+
 int runBenchCollision(Args& a) {
   const std::string partArg = a.positional("PART");
   const auto toolText = a.option("tool");
@@ -155,7 +191,8 @@ int runBenchCollision(Args& a) {
   hc::BodySegment segs[hc::kMaxBodySegments];
   const int ns = tool.bodySegmentsInto(segs);
 
-  Stat sBool{"exact_bool", {}, {}}, sDist{"exact_distance", {}, {}}, sPts{"points", {}, {}}, sGouge{"gouge", {}, {}},
+  Stat sBool{"exact_bool", {}, {}}, sDist{"exact_distance", {}, {}}, sPts{"points", {}, {}},
+      sPtsKdop{"points_kdop_tree", {}, {}}, sGouge{"gouge", {}, {}},
       sMark{"marking", {}, {}}, sBruteP{"brute_points", {}, {}}, sBruteT{"brute_triangles", {}, {}};
   hc::ExactRequest boolReq;
   boolReq.wantDistance = false;
@@ -168,7 +205,7 @@ int runBenchCollision(Args& a) {
     hc::exactQuery(*part, tool, p.ref, p.axis);
     hc::pointsQuery(*part, tool, p.ref, p.axis, ptsReq, ptsRes);
   }
-  std::vector<char> exBool(postures.size()), ptsHit(postures.size());
+  std::vector<char> exBool(postures.size()), ptsHit(postures.size()), ptsKdop(postures.size());
   std::vector<double> exClear(postures.size());
   std::vector<uint32_t> ptsNodes(postures.size()), ptsTested(postures.size());
   std::vector<int> exSegment(postures.size());
@@ -185,6 +222,7 @@ int runBenchCollision(Args& a) {
       hc::pointsQuery(*part, tool, p.ref, p.axis, ptsReq, ptsRes);
       return ptsRes.collides;
     });
+    ptsKdop[i] = timed(sPtsKdop, [&] { return pointsKdopTree(*part, tool, p.ref, p.axis); });
     ptsNodes[i] = ptsRes.nodesVisited;
     ptsTested[i] = ptsRes.pointsTested;
     timed(sGouge, [&] { return hc::gougeQuery(*part, tool, p.ref, p.axis).depth; });
@@ -210,18 +248,20 @@ int runBenchCollision(Args& a) {
     worstBrute = std::max(worstBrute, diff);
     agreeBrute += diff <= 1e-6 && (bt < 0) == bool(exBool[i]);
   }
-  size_t agreeBoolDist = 0, agreePts = 0, exactHits = 0, ptsHits = 0;
+  size_t agreeBoolDist = 0, agreePts = 0, agreePtsKdop = 0, exactHits = 0, ptsHits = 0;
   for (size_t i = 0; i < postures.size(); ++i) {
     agreeBoolDist += bool(exBool[i]) == (exClear[i] < 0);
     agreePts += exBool[i] == ptsHit[i];
+    agreePtsKdop += ptsKdop[i] == ptsHit[i];
     exactHits += exBool[i] != 0;
     ptsHits += ptsHit[i] != 0;
   }
 
-  std::vector<Stat> stats = {sBool, sDist, sPts, sGouge, sMark, sBruteP, sBruteT};
+  std::vector<Stat> stats = {sBool, sDist, sPts, sPtsKdop, sGouge, sMark, sBruteP, sBruteT};
   nlohmann::json agreement;
   agreement["exact_bool_vs_exact_distance"] = double(agreeBoolDist) / double(postures.size());
   agreement["exact_vs_points"] = double(agreePts) / double(postures.size());
+  agreement["points_vs_points_kdop_tree"] = double(agreePtsKdop) / double(postures.size());
   if (nb > 0) {
     agreement["exact_vs_brute_triangles"] = double(agreeBrute) / double(nb);
     agreement["exact_vs_brute_worst_mm"] = worstBrute;

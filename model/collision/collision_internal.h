@@ -8,17 +8,21 @@
 namespace hc::detail {
 
 // The point tree laid out again for the point query (derived from the tree at load, never
-// stored): the two children of an inner node share one 64-byte record (their boxes, the axes'
-// slab pairs of the k-DOP tree, and their links), so testing both costs one cache line, and the
+// stored): the two children of an inner node share one 128-byte record (their boxes, the axes'
+// slab pairs of the k-DOP tree, a normal slab and their links), so testing both costs two
+// adjacent cache lines, and the
 // mesh points are copied in leaf order, so a leaf's points are contiguous. Subtrees of at most
 // kLeafPoints points become leaves.
 struct PointLayout {
   static constexpr uint32_t kLeafPoints = 8;
-  struct alignas(64) Pair {
+  struct alignas(128) Pair {
     float lo[2][3];
     float hi[2][3];
     uint32_t link[2];  // inner child: index of its own children's Pair; leaf: first index into points
     uint32_t count[2]; // leaf: number of points (> 0); inner: 0
+    // A slab along the child's mean vertex normal m (not necessarily unit): every point x of
+    // the child has slab[c][3] <= m.x <= slab[c][4]; thin for a near-planar patch.
+    float slab[2][5];
   };
   std::vector<Pair> pairs;
   float rootLo[3] = {}, rootHi[3] = {};

@@ -439,7 +439,7 @@ struct PointBody {
   // What the box [lo, hi] may hold: 0 no point inside the body, 1 perhaps, 2 only points
   // strictly inside it. depth (when 1) is an upper bound of the depth of a point of the box
   // inside the body (for ordering: deeper first).
-  int classify(const float* lo, const float* hi, double& depth) const {
+  int classify(const float* lo, const float* hi, const float* slab, double& depth) const {
     // The box in the tool's frame: its range of h, and a lower bound of rho from the box's
     // support along the radial direction e of its centre (rho(x) >= e.(x - tip) for any unit
     // e normal to the axis); rho over the box is at most rho(centre) + the half diagonal.
@@ -448,13 +448,30 @@ struct PointBody {
     const Vec3 w = c - tip;
     const double hc = w.dot(a);
     const double hr = hb.dot(absA);
-    const double hlo = hc - hr, hhi = hc + hr;
+    double hlo = hc - hr, hhi = hc + hr;
     if (!(hhi > smin && hlo < smax)) return 0;
     const Vec3 rv = w - hc * a;
     const double rho = rv.norm();
     const double hn = hb.norm();
     const double rr = rho > 1e-300 ? hb.dot(rv.cwiseAbs()) / rho : hn;
-    const double rhoMin = rho - rr, rhoMax = rho + hn;
+    double rhoMin = rho - rr;
+    const double rhoMax = rho + hn;
+    if (slab) {
+      // Split a direction u = alpha m + p (p normal to m): over the node u.(x - c) is at least
+      // alpha (m.x - m.c) over the slab plus p.(x - c) over the box; near-planar patches make
+      // the h range and the radial bound second order in the node's size.
+      const Vec3 m(slab[0], slab[1], slab[2]);
+      const double mm = m.squaredNorm(), mc = m.dot(c), slo = double(slab[3]) - mc, shi = double(slab[4]) - mc;
+      auto lower = [&](const Vec3& u) {
+        const double al = u.dot(m) / mm;
+        const Vec3 p = u - al * m;
+        return (al >= 0 ? al * slo : al * shi) - hb.dot(p.cwiseAbs());
+      };
+      hlo = std::max(hlo, hc + lower(a));
+      hhi = std::min(hhi, hc - lower(-a));
+      if (!(hhi > smin && hlo < smax)) return 0;
+      if (rho > 1e-300) rhoMin = std::max(rhoMin, rho + lower(rv / rho));
+    }
     // The (h, rho) rectangle [hlo, hhi] x [rhoMin, rhoMax] against each segment's profile.
     double best = 0;
     for (int i = 0; i < ns; ++i) {
@@ -519,7 +536,7 @@ void pointsQuery(const PartModel& part, const Tool& tool, const Vec3& ref, const
   };
   double depth = 0;
   ++result.nodesVisited;
-  const int rootClass = body.classify(L.rootLo, L.rootHi, depth);
+  const int rootClass = body.classify(L.rootLo, L.rootHi, nullptr, depth);
   if (rootClass == 0) return;
   if (rootClass == 2) {
     wholeNode(Ref{L.rootLink, L.rootCount});
@@ -542,10 +559,19 @@ void pointsQuery(const PartModel& part, const Tool& tool, const Vec3& ref, const
     const detail::PointLayout::Pair& pr = L.pairs[e.link];
     double d0 = 0, d1 = 0;
     result.nodesVisited += 2;
-    const int c0 = body.classify(pr.lo[0], pr.hi[0], d0), c1 = body.classify(pr.lo[1], pr.hi[1], d1);
+    const int c0 = body.classify(pr.lo[0], pr.hi[0], pr.slab[0], d0);
+    const int c1 = body.classify(pr.lo[1], pr.hi[1], pr.slab[1], d1);
     const Ref r0{pr.link[0], pr.count[0]}, r1{pr.link[1], pr.count[1]};
     if (c0 == 2 && wholeNode(r0)) return;
     if (c1 == 2 && wholeNode(r1)) return;
+    // Fetch what the live children lead to while this one is searched (a cold cache costs more
+    // than the tests).
+    auto prefetch = [&](const Ref& r) {
+      if (r.count == 0) __builtin_prefetch(&L.pairs[r.link]);
+      else __builtin_prefetch(&L.points[r.link]);
+    };
+    if (c0 == 1) prefetch(r0);
+    if (c1 == 1) prefetch(r1);
     if (c0 == 1 && c1 == 1) {
       const bool firstA = d0 >= d1;
       stack[sp++] = firstA ? r1 : r0;

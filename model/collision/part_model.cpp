@@ -4,6 +4,7 @@
 #include "model/core/error.h"
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <thread>
 
@@ -106,6 +107,33 @@ void PartModel::layOutPoints() {
       hi[a] = s[2 * a + 1];
     }
   };
+  // The normal slab of a subtree: its points' summed vertex normals as the direction, the
+  // extent of m.x over its points (rounded outward by 1e-6 mm); a whole-space slab when the
+  // subtree is not contiguous.
+  auto normalSlab = [&](uint32_t n, float* out) {
+    Vec3 sum = Vec3::Zero();
+    if (contiguous[n])
+      for (uint32_t j = begin[n]; j < end[n]; ++j) sum += m_vertexNormals[prims[j]];
+    if (!(sum.squaredNorm() > 1e-12)) sum = Vec3::UnitZ();
+    const Vec3 mf = sum.normalized();
+    for (int a = 0; a < 3; ++a) out[a] = float(mf[a]);
+    const Vec3 m(out[0], out[1], out[2]);
+    double lo = kInf, hi = -kInf;
+    if (contiguous[n]) {
+      for (uint32_t j = begin[n]; j < end[n]; ++j) {
+        const double d = m.dot(m_mesh.vertices[prims[j]]);
+        lo = std::min(lo, d);
+        hi = std::max(hi, d);
+      }
+    }
+    if (!(lo <= hi)) {
+      out[3] = -std::numeric_limits<float>::max();
+      out[4] = std::numeric_limits<float>::max();
+      return;
+    }
+    out[3] = std::nextafter(float(lo - 1e-6), -std::numeric_limits<float>::infinity());
+    out[4] = std::nextafter(float(hi + 1e-6), std::numeric_limits<float>::infinity());
+  };
   box(0, L.rootLo, L.rootHi);
   if (isLeaf(0)) {
     L.rootLink = begin[0];
@@ -130,6 +158,7 @@ void PartModel::layOutPoints() {
       const uint32_t ch = first + uint32_t(c);
       detail::PointLayout::Pair& pr = L.pairs[it.pair];
       box(ch, pr.lo[c], pr.hi[c]);
+      normalSlab(ch, pr.slab[c]);
       if (isLeaf(ch)) {
         pr.link[c] = begin[ch];
         pr.count[c] = end[ch] - begin[ch];
