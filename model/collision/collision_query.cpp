@@ -538,6 +538,17 @@ void pointsQuery(const PartModel& part, const Tool& tool, const Vec3& ref, const
   ++result.nodesVisited;
   const int rootClass = body.classify(L.rootLo, L.rootHi, nullptr, depth);
   if (rootClass == 0) return;
+  // The root's k-DOP against each segment's: most postures are clear of the part's hull.
+  {
+    const KdopTree& tree = part.pointTree();
+    bool near = false;
+    for (int i = 0; i < ns && !near; ++i) {
+      detail::FrustumCtx c;
+      detail::makeCtx(c, detail::segmentFrustum(segs[i], body.tip, axis), tree.k());
+      near = tree.gap(0, c.ext) < 0;
+    }
+    if (!near) return;
+  }
   if (rootClass == 2) {
     wholeNode(Ref{L.rootLink, L.rootCount});
     return;
