@@ -54,11 +54,12 @@
 //     the cutting portion is more than `tolerance` away from where the true motion (reference
 //     point linear, axis by slerp) puts it (turn per step <= 2 tolerance / lever, the lever being
 //     the distance from the ball centre to the flute-top rim; the ball itself stays exact).
-//     With the flute at least the diameter long, this runs ray by ray: the ball's path (one
-//     capsule for the whole move) first, then each step's sweep, skipped on a ray whose
-//     remaining material lies outside the step's box or outside the band along the step's
-//     axis that holds everything of the step beyond the ball's path. The removed set is the
-//     same union of steps; most rays cost one capsule chord plus a few compares per step.
+//     Ball-end sweeps (fixed or turning axis) with the flute at least the diameter long run
+//     ray by ray: the ball's path (one capsule for the whole move) first, then each step's
+//     sweep, skipped on a ray whose remaining material lies outside the step's box or outside
+//     the band along the step's axis that holds everything of the step beyond the ball's path.
+//     The removed set is the same union of steps; most rays cost one capsule chord plus a few
+//     compares per step.
 //   flat, bull, taper: static placements sampled along the move (reference point linear, axis
 //     by slerp), close enough that every placement of the true motion is within `tolerance` of
 //     a sampled one (translation and turn together), so any point of the true sweep is within
