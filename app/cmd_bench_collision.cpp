@@ -185,6 +185,15 @@ int runBenchCollision(Args& a) {
     pointsOnly.buildPoints(part->mesh().vertices, k);
   }
   const double pointBuildMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  // A model from stored trees (what a project does on open): the checks and the point layout.
+  double fromTreesMs = 0;
+  {
+    hc::PartModelTrees trees = part->exportTrees();
+    hc::TriMesh copy = part->mesh();
+    t0 = Clock::now();
+    const hc::PartModelPtr again = hc::PartModel::fromTrees(std::move(copy), std::move(trees));
+    fromTreesMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  }
 
   const std::vector<Posture> postures = makePostures(*part, size_t(n), tool.radius(), 60.0, 20261215);
   const std::vector<Posture> warm = makePostures(*part, 50, tool.radius(), 60.0, 7);
@@ -377,6 +386,7 @@ int runBenchCollision(Args& a) {
     j["postures"] = postures.size();
     j["build_ms"] = buildMs;
     j["point_tree_build_ms"] = pointBuildMs;
+    j["from_trees_ms"] = fromTreesMs;
     j["fcl_obbrss_build_ms"] = fclObbBuildMs;
     j["fcl_kdop24_build_ms"] = fclKdopBuildMs;
     j["exact_collisions"] = exactHits;
@@ -392,8 +402,10 @@ int runBenchCollision(Args& a) {
     j["agreement"] = agreement;
     std::cout << j.dump(2) << "\n";
   } else {
-    std::printf("part %s: %zu triangles, %zu points; k = %d; trees built in %.0f ms (point tree alone %.0f ms)\n",
-                partArg.c_str(), part->mesh().triangleCount(), part->mesh().vertexCount(), k, buildMs, pointBuildMs);
+    std::printf("part %s: %zu triangles, %zu points; k = %d; trees built in %.0f ms (point tree alone %.0f ms; "
+                "model from stored trees %.0f ms)\n",
+                partArg.c_str(), part->mesh().triangleCount(), part->mesh().vertexCount(), k, buildMs, pointBuildMs,
+                fromTreesMs);
     std::printf("tool %s; %zu postures (ref offset r along the normal, axis within 60 deg); "
                 "exact collisions %zu, points collisions %zu\n",
                 hc::toolSpec(tool).c_str(), postures.size(), exactHits, ptsHits);
