@@ -12,6 +12,7 @@
 #include <unistd.h>
 #include <algorithm>
 #include <bit>
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -621,9 +622,13 @@ Project Project::open(const std::string& path, const OpenOptions& options) {
   db.exec("PRAGMA foreign_keys = ON");
   impl->loadColumns();
   impl->installUndoTriggers();
-  // Recordings cut off by a crash (no live recorder holds the lock) become paused.
-  int fd = ::open(recordingLockPath(path).c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (fd >= 0) {
+  // Recordings cut off by a crash (no live recorder holds the lock) become paused. Only a
+  // recorder creates the lock file: a project that was never recorded into gets none beside it,
+  // and with none there no recorder can be live.
+  int fd = ::open(recordingLockPath(path).c_str(), O_RDWR | O_CLOEXEC);
+  if (fd < 0 && errno == ENOENT) {
+    db.exec("UPDATE sessions SET state = 'paused' WHERE state = 'recording'");
+  } else if (fd >= 0) {
     if (::flock(fd, LOCK_EX | LOCK_NB) == 0) {
       db.exec("UPDATE sessions SET state = 'paused' WHERE state = 'recording'");
       ::flock(fd, LOCK_UN);

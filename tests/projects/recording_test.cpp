@@ -6,6 +6,7 @@
 #include <chrono>
 #include <csignal>
 #include <ctime>
+#include <filesystem>
 #include <sys/wait.h>
 #include <thread>
 
@@ -166,6 +167,30 @@ TEST(PostureRecorder, SigkillDuringA1kHzRecordingLosesAtMostTheLast100ms) {
   }
   EXPECT_EQ(p.postureCount(sessions[0].id), int64_t(got.size()) + 1);
   EXPECT_EQ(p.session(sessions[0].id).state, SessionState::Done);
+}
+
+// The lock file beside a project exists only once a recorder made it: creating and opening a
+// project leave the folder as it was apart from the project itself.
+TEST(PostureRecorder, OnlyARecorderPutsALockFileBesideTheProject) {
+  const std::string path = scratchPath();
+  const std::string lock = path + "-lock";
+  {
+    Project p = Project::create(path);
+    p.addTool("ball6", "ball:d=6");
+  }
+  EXPECT_FALSE(std::filesystem::exists(lock));
+  {
+    Project p = Project::open(path);
+    EXPECT_FALSE(std::filesystem::exists(lock));
+    auto rec = p.startRecording(SessionInput{"live", Mode::Manual});
+    EXPECT_TRUE(std::filesystem::exists(lock)) << "the recorder holds its lock in " << lock;
+    Posture q;
+    rec->push(q);
+    rec->finish();
+  }
+  Project p = Project::open(path);
+  ASSERT_EQ(p.sessions().size(), 1u);
+  EXPECT_EQ(p.sessions()[0].state, SessionState::Done) << "a finished recording stays done";
 }
 
 TEST(PostureRecorder, AReaderWhileTheWriterRecords) {
