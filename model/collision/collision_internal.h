@@ -4,17 +4,18 @@
 #include "model/collision/frustum_geometry.h"
 #include "model/collision/part_model.h"
 #include "model/collision/tool.h"
+#include "model/collision/triangle_marker.h"
 
 namespace hc::detail {
 
 // The point tree laid out again for the point query (derived from the tree at load, never
 // stored): the two children of an inner node share one 128-byte record (their boxes, the axes'
 // slab pairs of the k-DOP tree, a normal slab and their links), so testing both costs two
-// adjacent cache lines, and the
-// mesh points are copied in leaf order, so a leaf's points are contiguous. Subtrees of at most
-// kLeafPoints points become leaves.
+// adjacent cache lines, and the mesh points are copied in leaf order, so a leaf's points are
+// contiguous. Subtrees of at most kLeafPoints points become leaves. Both arrays are HugeVectors
+// (triangle_marker.h: huge pages, fewer TLB misses on a query's scattered reads).
 struct PointLayout {
-  static constexpr uint32_t kLeafPoints = 8;
+  static constexpr uint32_t kLeafPoints = 16;
   struct alignas(128) Pair {
     float lo[2][3];
     float hi[2][3];
@@ -24,10 +25,10 @@ struct PointLayout {
     // the child has slab[c][3] <= m.x <= slab[c][4]; thin for a near-planar patch.
     float slab[2][5];
   };
-  std::vector<Pair> pairs;
+  HugeVector<Pair> pairs;
   float rootLo[3] = {}, rootHi[3] = {};
   uint32_t rootLink = 0, rootCount = 0; // as Pair::link / count for the root
-  std::vector<Vec3> points;     // mesh points in leaf order
+  HugeVector<Vec3> points;      // mesh points in leaf order
   std::vector<uint32_t> index;  // mesh index of points[i]
   bool empty() const { return points.empty(); }
   size_t memoryBytes() const {
