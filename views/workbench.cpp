@@ -260,13 +260,20 @@ void Workbench::readProject(ProjectRead need) {
       oo.readOnly = true;
       oo.integrityCheck = false; // checked when the document was opened
       Project q = Project::open(path, oo);
+      // Parts and fixtures come with their k-DOP trees from the project's cache (checked against
+      // the mesh; missing or stale: built here, off the GUI thread; this connection stores none).
       if (need.part && need.partId) {
         got->partRecord = q.part(need.partId);
-        got->mesh = q.loadMesh(need.partId);
+        got->model = q.loadPartModel(need.partId, {}, &got->treesNote);
+        got->mesh = got->model->mesh();
       }
       ctx.progress(0.5);
       if (need.fixtures)
-        for (ProjectId id : need.fixtureIds) got->fixtures.push_back(q.loadMesh(id));
+        for (ProjectId id : need.fixtureIds) {
+          if (ctx.cancelled()) throw JobCancelled{};
+          got->fixtureModels.push_back(q.loadPartModel(id));
+          got->fixtures.push_back(got->fixtureModels.back()->mesh());
+        }
       if (need.path && need.strategyId) got->path = q.loadClPath(need.strategyId);
       if (need.postures && need.sessionId) got->postures = q.loadPostures(need.sessionId);
     } catch (const std::exception& e) {
@@ -303,26 +310,19 @@ void Workbench::installPayload(const ProjectRead& need, ProjectPayload got) {
     } else {
       scene.setPart(TriMesh{}, "");
     }
-    // A model built by the import job is kept; otherwise frame() builds one on a worker.
+    // A model built by the import job is kept, else the one read with the mesh; without either
+    // frame() builds one on a worker.
+    if (!part.model && got.model) {
+      part.model = std::move(got.model);
+      if (!got.treesNote.empty()) log(LogLevel::Info, "part '" + got.partRecord.name + "': " + got.treesNote);
+    }
     if (part.model) m_partModelRevision = scene.partRevision;
     fitAll();
   }
   if (need.fixtures) {
     scene.fixtures = std::move(got.fixtures);
     ++scene.fixturesRevision;
-    fixtureModels.clear();
-    auto meshes = std::make_shared<std::vector<TriMesh>>(scene.fixtures);
-    const uint64_t rev = scene.fixturesRevision;
-    jobs.start("build fixture trees", [this, meshes, rev](JobContext& ctx) -> JobRunner::Apply {
-      std::vector<PartModelPtr> models;
-      for (const auto& m : *meshes) {
-        if (ctx.cancelled()) throw JobCancelled{};
-        models.push_back(PartModel::build(m));
-      }
-      return [this, models, rev] {
-        if (scene.fixturesRevision == rev) fixtureModels = models;
-      };
-    });
+    fixtureModels = std::move(got.fixtureModels);
   }
   if (need.path) {
     scene.clPath = std::move(got.path);

@@ -202,7 +202,10 @@ private:
   struct ProjectPayload {
     PartRecord partRecord;
     TriMesh mesh;
+    PartModelPtr model;                     // from the trees stored in the project (or built)
+    std::string treesNote;                  // Project::loadPartModel's note
     std::vector<TriMesh> fixtures;
+    std::vector<PartModelPtr> fixtureModels;
     ClPath path;
     std::vector<Posture> postures;
   };
