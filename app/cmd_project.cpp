@@ -119,6 +119,9 @@ int runAddPart(Args& a) {
   opts["weld_tol"] = io.weldTol;
   in.importOptionsJson = opts.dump();
   const hc::ProjectId id = p.addPart(in);
+  // The part's k-DOP trees go into the project's cache now, so that every later open finds them
+  // ready instead of building them (a cache write, no undo step).
+  (void)p.loadPartModel(id);
   std::printf("added %s '%s' (id %lld, %zu vertices, %zu triangles)\n", fixture ? "fixture" : "part",
               in.name.c_str(), static_cast<long long>(id), in.mesh.vertices.size(), in.mesh.triangles.size());
   return 0;

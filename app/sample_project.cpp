@@ -37,7 +37,9 @@ SampleProjectIds buildSampleProject(const std::string& path, const SampleSpec& s
   const std::string machineFile = std::string(HC_MACHINES_DIR) + "/" + spec.machine + ".json";
   ids.machine = project.addMachine(spec.machine, readTextFile(machineFile));
 
-  DropCutter cutter(PartModel::build(g.part), g.tool);
+  // The trees of part and fixture are stored with them (every later open finds them ready).
+  (void)project.loadPartModel(ids.fixture);
+  DropCutter cutter(project.loadPartModel(ids.part), g.tool);
   ZigzagParams zp;
   zp.stepover = spec.stepover;
   zp.step = spec.step;

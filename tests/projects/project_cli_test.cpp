@@ -189,6 +189,15 @@ TEST(ProjectCli, SessionUsesTheStoredTrees) {
     sqlite3_close(db);
     return rows;
   };
+  // add-part stores each part's trees as it adds it.
+  EXPECT_EQ(treeRows().size(), 2u);
+  // With the cache emptied (as in a file from before it), the first session stores them again.
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open_v2(f.c_str(), &db, SQLITE_OPEN_READWRITE, nullptr), SQLITE_OK);
+    EXPECT_EQ(sqlite3_exec(db, "DELETE FROM part_trees", nullptr, nullptr, nullptr), SQLITE_OK);
+    sqlite3_close(db);
+  }
   EXPECT_TRUE(treeRows().empty());
   CliRun r = hapticam("session " + f + " --mode auto --strategy zigzag --json");
   ASSERT_EQ(r.code, 0) << r.err;
