@@ -4,7 +4,7 @@
 #include "model/collision/frustum_geometry.h"
 #include "model/collision/part_model.h"
 #include "model/collision/tool.h"
-#include "model/collision/triangle_marker.h"
+#include "model/core/huge_vector.h"
 
 namespace hc::detail {
 
@@ -13,7 +13,7 @@ namespace hc::detail {
 // slab pairs of the k-DOP tree, a normal slab and their links), so testing both costs two
 // adjacent cache lines, and the mesh points are copied in leaf order, so a leaf's points are
 // contiguous. Subtrees of at most kLeafPoints points become leaves. Both arrays are HugeVectors
-// (triangle_marker.h: huge pages, fewer TLB misses on a query's scattered reads).
+// (model/core/huge_vector.h: huge pages, fewer TLB misses on a query's scattered reads).
 struct PointLayout {
   static constexpr uint32_t kLeafPoints = 16;
   struct alignas(128) Pair {

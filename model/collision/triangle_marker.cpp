@@ -7,10 +7,6 @@
 #include <cstring>
 #include <cstdlib>
 #include <limits>
-#include <new>
-#ifdef __linux__
-#include <sys/mman.h>
-#endif
 
 namespace hc {
 
@@ -96,21 +92,6 @@ void trianglesWithinCutter(const PartModel& part, const Tool& tool, const Vec3& 
 }
 
 // ==================================================================== the marker's tree copy
-
-void* detail::hugePageAlloc(size_t bytes) {
-  constexpr size_t kHuge = size_t(2) << 20;
-  const bool huge = bytes >= kHuge / 2;
-  const size_t align = huge ? kHuge : 128;
-  const size_t size = (std::max<size_t>(bytes, 1) + align - 1) / align * align;
-  void* p = std::aligned_alloc(align, size);
-  if (!p) throw std::bad_alloc();
-#ifdef __linux__
-  if (huge) madvise(p, size, MADV_HUGEPAGE); // a hint: without it the pages are small
-#endif
-  return p;
-}
-
-void detail::hugePageFree(void* p) noexcept { std::free(p); }
 
 namespace {
 

@@ -18,31 +18,11 @@
 // visits only the rim of its patch.
 #include "model/collision/part_model.h"
 #include "model/collision/tool.h"
+#include "model/core/huge_vector.h"
 #include <cstdint>
 #include <vector>
 
 namespace hc {
-
-namespace detail {
-// Memory for the marker's arrays: 128-byte aligned; blocks of 1 MiB and more on 2 MiB
-// boundaries with transparent huge pages requested (Linux), so the scattered reads of a query
-// miss the TLB less. Throws std::bad_alloc.
-void* hugePageAlloc(size_t bytes);
-void hugePageFree(void* p) noexcept;
-template <class T>
-struct HugePageAllocator {
-  using value_type = T;
-  HugePageAllocator() = default;
-  template <class U>
-  HugePageAllocator(const HugePageAllocator<U>&) {}
-  T* allocate(size_t n) { return static_cast<T*>(hugePageAlloc(n * sizeof(T))); }
-  void deallocate(T* p, size_t) noexcept { hugePageFree(p); }
-  template <class U>
-  bool operator==(const HugePageAllocator<U>&) const { return true; }
-};
-template <class T>
-using HugeVector = std::vector<T, HugePageAllocator<T>>;
-} // namespace detail
 
 // The triangles within `tolerance` [mm] of the cutting portion at one posture, appended to out
 // (unsorted, each once). Const on the part; safe from several threads.
