@@ -47,6 +47,33 @@ Iv lineSphere(const Vec3& o, const Vec3& e, const Vec3& c, double r) {
   return {-b - s, -b + s};
 }
 
+// The chord t in slab where A t^2 + 2 B t + C <= 0: a line against a frustum's quadric, in
+// whichever frame it was written (invA = 1 / A, given so the hot caller can keep it).
+[[gnu::always_inline]] inline Iv quadricChord(const Iv& slab, double A, double invA, double B, double C) {
+  if (std::abs(A) < 1e-14) {
+    if (std::abs(B) < 1e-14) return C <= 0 ? slab : Iv{};
+    const double t = -C / (2 * B);
+    return meet(slab, B > 0 ? Iv{-kInf, t} : Iv{t, kInf});
+  }
+  const double disc = B * B - A * C;
+  if (A > 0) {
+    if (disc < 0) return {};
+    const double s = std::sqrt(disc);
+    const double lo = (-B - s) * invA, hi = (-B + s) * invA;
+    return {std::max(slab.lo, lo), std::min(slab.hi, hi)};
+  }
+  // A < 0 (a cone seen along its axis): two half-lines, one on each nappe; the slab keeps the
+  // real one (the other nappe lies beyond the apex, outside the slab).
+  if (disc < 0) return slab;
+  const double s = std::sqrt(disc);
+  double t1 = (-B + s) * invA, t2 = (-B - s) * invA;
+  if (t1 > t2) std::swap(t1, t2);
+  const Iv lo = meet(slab, {-kInf, t1}), hi = meet(slab, {t2, kInf});
+  if (lo.empty()) return hi;
+  if (hi.empty()) return lo;
+  return (lo.hi - lo.lo) >= (hi.hi - hi.lo) ? lo : hi;
+}
+
 // Frustum along unit axis a from base (height 0, radius r0) to height len (radius r1).
 Iv lineFrustum(const Vec3& o, const Vec3& e, const Vec3& base, const Vec3& a, double len, double r0, double r1) {
   const Iv slab = lineSlab(o, e, base, a, 0, len);
@@ -57,27 +84,7 @@ Iv lineFrustum(const Vec3& o, const Vec3& e, const Vec3& base, const Vec3& a, do
   const Vec3 w0 = d0 - h0 * a, we = e - he * a;
   const double R0 = r0 + k * h0, Rk = k * he;
   const double A = we.squaredNorm() - Rk * Rk, B = w0.dot(we) - R0 * Rk, C = w0.squaredNorm() - R0 * R0;
-  if (std::abs(A) < 1e-14) {
-    if (std::abs(B) < 1e-14) return C <= 0 ? slab : Iv{};
-    const double t = -C / (2 * B);
-    return meet(slab, B > 0 ? Iv{-kInf, t} : Iv{t, kInf});
-  }
-  const double disc = B * B - A * C;
-  if (A > 0) {
-    if (disc < 0) return {};
-    const double s = std::sqrt(disc);
-    return meet(slab, {(-B - s) / A, (-B + s) / A});
-  }
-  // A < 0 (a cone seen along its axis): two half-lines, one on each nappe; the slab keeps the
-  // real one (the other nappe lies beyond the apex, outside the slab).
-  if (disc < 0) return slab;
-  const double s = std::sqrt(disc);
-  double t1 = (-B + s) / A, t2 = (-B - s) / A;
-  if (t1 > t2) std::swap(t1, t2);
-  const Iv lo = meet(slab, {-kInf, t1}), hi = meet(slab, {t2, kInf});
-  if (lo.empty()) return hi;
-  if (hi.empty()) return lo;
-  return (lo.hi - lo.lo) >= (hi.hi - hi.lo) ? lo : hi;
+  return quadricChord(slab, A, 1.0 / A, B, C);
 }
 
 // Capsule around segment [A, B] with radius r.
@@ -603,26 +610,7 @@ inline Iv raySlab(double h0, double invAd, double len) {
   const double R0 = p.r0 + p.k * h0;
   const double A = p.A, B = (dd - p.ad * h0) - R0 * p.Rk;
   const double C = (du * du + dv * dv + dd * dd - h0 * h0) - R0 * R0;
-  if (std::abs(A) < 1e-14) {
-    if (std::abs(B) < 1e-14) return C <= 0 ? slab : Iv{};
-    const double t = -C / (2 * B);
-    return meet(slab, B > 0 ? Iv{-kInf, t} : Iv{t, kInf});
-  }
-  const double disc = B * B - A * C;
-  if (A > 0) {
-    if (disc < 0) return {};
-    const double s = std::sqrt(disc);
-    const double lo = (-B - s) * p.invA, hi = (-B + s) * p.invA;
-    return {std::max(slab.lo, lo), std::min(slab.hi, hi)};
-  }
-  if (disc < 0) return slab;
-  const double s = std::sqrt(disc);
-  double t1 = (-B + s) * p.invA, t2 = (-B - s) * p.invA;
-  if (t1 > t2) std::swap(t1, t2);
-  const Iv lo = meet(slab, {-kInf, t1}), hi = meet(slab, {t2, kInf});
-  if (lo.empty()) return hi;
-  if (hi.empty()) return lo;
-  return (lo.hi - lo.lo) >= (hi.hi - hi.lo) ? lo : hi;
+  return quadricChord(slab, A, p.invA, B, C);
 }
 
 // The chord of ray (u, v) with any piece (o: the ray's point at t = 0, for the general pieces).
