@@ -17,6 +17,7 @@ namespace {
 
 using test::fileBytes;
 using test::scratchPath;
+using test::sqlInteger;
 
 void rawSql(const std::string& path, const std::string& sql) {
   sqlite3* db = nullptr;
@@ -161,14 +162,7 @@ TEST(PartTrees, StoreChecksTheMesh) {
   // Deleting the part (and dropping the history) collects its mesh and its trees.
   p.deletePart(id);
   p.clearHistory();
-  sqlite3* db = nullptr;
-  ASSERT_EQ(sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
-  sqlite3_stmt* s = nullptr;
-  sqlite3_prepare_v2(db, "SELECT count(*) FROM part_trees", -1, &s, nullptr);
-  ASSERT_EQ(sqlite3_step(s), SQLITE_ROW);
-  EXPECT_EQ(sqlite3_column_int64(s, 0), 0);
-  sqlite3_finalize(s);
-  sqlite3_close(db);
+  EXPECT_EQ(sqlInteger(path, "SELECT count(*) FROM part_trees"), 0);
 }
 
 // A version-4 file (no part_trees table) with a part: opens, migrates to 5, builds and stores
@@ -358,14 +352,7 @@ TEST(PartTrees, FirstFormatBlobStillLoads) {
 TEST(PartTrees, NewFilesUseLargePages) {
   const std::string path = scratchPath();
   makeProject(path, makeMouldSurface(1000));
-  sqlite3* db = nullptr;
-  ASSERT_EQ(sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
-  sqlite3_stmt* s = nullptr;
-  sqlite3_prepare_v2(db, "PRAGMA page_size", -1, &s, nullptr);
-  ASSERT_EQ(sqlite3_step(s), SQLITE_ROW);
-  EXPECT_EQ(sqlite3_column_int64(s, 0), 65536);
-  sqlite3_finalize(s);
-  sqlite3_close(db);
+  EXPECT_EQ(sqlInteger(path, "PRAGMA page_size"), 65536);
 }
 
 TEST(PartTrees, CodecFraming) {

@@ -4,7 +4,9 @@
 #include "model/geom/tri_mesh.h"
 #include "projects/project.h"
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -33,6 +35,21 @@ inline std::string scratchPath(const std::string& suffix = "") {
 inline std::string fileBytes(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+}
+
+// The integer in the first column of the first row of sql, read over a read-only connection of
+// its own (what the file holds, not what a Project shows); fails the test when there is none.
+inline int64_t sqlInteger(const std::string& path, const char* sql) {
+  sqlite3* db = nullptr;
+  int64_t v = -1;
+  EXPECT_EQ(sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK) << path;
+  sqlite3_stmt* s = nullptr;
+  EXPECT_EQ(sqlite3_prepare_v2(db, sql, -1, &s, nullptr), SQLITE_OK) << sql;
+  if (s && sqlite3_step(s) == SQLITE_ROW) v = sqlite3_column_int64(s, 0);
+  else ADD_FAILURE() << sql << ": no row in " << path;
+  sqlite3_finalize(s);
+  sqlite3_close(db);
+  return v;
 }
 
 inline void writeBytes(const std::string& path, const std::string& bytes) {
