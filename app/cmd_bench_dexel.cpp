@@ -1,4 +1,4 @@
-// hapticam bench dexel [PART] [--spacing MM] [--postures N] [--segments N] [--tool SPEC] [--json]
+// hapticam bench dexel [PART] [--spacing MM] [--postures N] [--segments N] [--tool SPEC] [--kernel K] [--json]
 // The collision core's dexel volume (seed 001 §4.2) on a closed part, by default a closed mould
 // block of about 140k triangles (the mould surface on a box): for each spacing (0.25 and 0.1 mm
 // unless --spacing is given) the tri-dexel build time and memory, the volume against the mesh's
@@ -8,7 +8,8 @@
 // The interference is timed at full resolution (split by whether the body meets material), as
 // the force sums (interferenceSums: no hit list), deep in material (the tip pushed flute + 5 mm
 // into the part along the axis, hit list and sums), at stride 2 (every other ray in both
-// directions), and on a z-dexel volume (z rays only).
+// directions), and on a z-dexel volume (z rays only). --kernel picks the interference's row
+// kernel (scalar, sse2, avx2; default the best the CPU runs).
 #include "app/bench_timing.h"
 #include "app/command.h"
 #include "app/part_source.h"
@@ -118,8 +119,17 @@ int runBenchDexel(Args& a) {
   const long nPostures = a.integer("postures", 1000);
   const long nSegments = a.integer("segments", 1000);
   const std::string toolText = a.option("tool", "ball:d=6,flute=20,shank=40,holder=30x40,clearance=0.2");
+  const auto kernelText = a.option("kernel");
   const bool json = a.flag("json");
   a.finish();
+  if (kernelText) {
+    hc::DexelKernel k;
+    if (*kernelText == "scalar") k = hc::DexelKernel::Scalar;
+    else if (*kernelText == "sse2") k = hc::DexelKernel::Sse2;
+    else if (*kernelText == "avx2") k = hc::DexelKernel::Avx2;
+    else throw InputError("argument", "--kernel must be scalar, sse2 or avx2, not '" + *kernelText + "'");
+    if (!hc::setDexelKernel(k)) throw InputError("argument", "--kernel " + *kernelText + ": this CPU or build cannot run it");
+  }
   if (nPostures < 1 || nPostures > 10000000) throw InputError("argument", "--postures must be 1..10000000");
   if (nSegments < 1 || nSegments > 10000000) throw InputError("argument", "--segments must be 1..10000000");
   std::vector<double> spacings = {0.25, 0.1};
@@ -142,11 +152,12 @@ int runBenchDexel(Args& a) {
   out["mesh_volume_mm3"] = meshVol;
   out["tool"] = hc::toolSpec(tool);
   out["postures"] = postures.size();
+  out["kernel"] = hc::dexelKernelName(hc::dexelKernel());
   out["clock"] = "thread CPU time per call (CLOCK_THREAD_CPUTIME_ID); wall_* = steady clock";
   out["runs"] = nlohmann::json::array();
   if (!json)
-    std::printf("part %s: %zu triangles, volume %.1f mm^3; tool %s\n", partName.c_str(), mesh.triangleCount(), meshVol,
-                hc::toolSpec(tool).c_str());
+    std::printf("part %s: %zu triangles, volume %.1f mm^3; tool %s; row kernel %s\n", partName.c_str(),
+                mesh.triangleCount(), meshVol, hc::toolSpec(tool).c_str(), hc::dexelKernelName(hc::dexelKernel()));
 
   std::vector<hc::DexelHit> hits(1 << 16);
   for (double h : spacings) {
@@ -307,8 +318,9 @@ int runBenchDexel(Args& a) {
 
 hc::app::CommandRegistrar s_reg{
     {"bench dexel", "time dexel volumes: build, memory, interference query, sweep removal",
-     "bench dexel [PART] [--spacing MM] [--postures N] [--segments N] [--tool SPEC] [--json]\n"
+     "bench dexel [PART] [--spacing MM] [--postures N] [--segments N] [--tool SPEC] [--kernel K] [--json]\n"
      "  PART: a closed part (file or gen:...); default a generated closed mould block of 140k triangles.\n"
+     "  --kernel: the interference's row kernel, scalar, sse2 or avx2 (default: the best the CPU runs).\n"
      "  Without --spacing, runs 0.25 and 0.1 mm.",
      runBenchDexel}};
 

@@ -1,8 +1,13 @@
 #include "model/collision/dexel_volume.h"
 #include "model/core/error.h"
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
+#include <type_traits>
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#endif
 
 namespace hc {
 
@@ -641,6 +646,72 @@ inline Vec3 familyPoint(int d, double u, double v, double t) {
   }
 }
 
+// ==================================================================== row chord kernels
+// The chords of one row's rays with one piece, a vector of rays at a time (dexel_chords.inc):
+// SSE2 (two lanes, the x86-64 baseline) and AVX2 (four lanes, where the CPU has it). The scalar
+// kernel is rayPieceInterval ray by ray; the vector kernels cover the frustums with A > 0 and
+// the ball, and give the same chords bit for bit (the other pieces stay scalar).
+#if defined(__x86_64__) && defined(__GNUC__)
+#define HC_DEXEL_SIMD 1
+namespace chords_sse2 {
+using Vd = double __attribute__((vector_size(16)));
+constexpr int kLanes = 2;
+[[gnu::always_inline]] inline Vd vsqrt(Vd x) { return _mm_sqrt_pd(x); }
+#include "model/collision/dexel_chords.inc"
+} // namespace chords_sse2
+#pragma GCC push_options
+#pragma GCC target("avx2")
+namespace chords_avx2 {
+using Vd = double __attribute__((vector_size(32)));
+constexpr int kLanes = 4;
+[[gnu::always_inline]] inline Vd vsqrt(Vd x) { return _mm256_sqrt_pd(x); }
+#include "model/collision/dexel_chords.inc"
+} // namespace chords_avx2
+#pragma GCC pop_options
+#else
+#define HC_DEXEL_SIMD 0
+#endif
+
+// The widest vector of any kernel: the row buffers have this much room past their last ray.
+constexpr int kMaxLanes = 4;
+
+DexelKernel bestKernel() {
+#if HC_DEXEL_SIMD
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx2") ? DexelKernel::Avx2 : DexelKernel::Sse2;
+#else
+  return DexelKernel::Scalar;
+#endif
+}
+
+std::atomic<DexelKernel> s_dexelKernel{bestKernel()};
+
+// The chords of piece p with rays i0 + k stride (k < n) of row v into lo[k], hi[k]; empty where
+// the ray's material [mlo[k], mhi[k]] misses the piece's extent along the rays.
+void rowChords(DexelKernel kernel, const RayPiece& p, int d, double v, double u0, double h, int i0, int stride,
+               int n, const double* mlo, const double* mhi, double* lo, double* hi) {
+#if HC_DEXEL_SIMD
+  const bool frustum = p.kind == Piece::Frustum && !(std::abs(p.A) < 1e-14) && p.A > 0;
+  const bool sphere = p.kind == Piece::SphereSlab;
+  if (kernel != DexelKernel::Scalar && (frustum || sphere)) {
+    if (kernel == DexelKernel::Avx2) {
+      if (frustum) chords_avx2::frustumChords(p, v, u0, h, i0, stride, n, mlo, mhi, lo, hi);
+      else chords_avx2::sphereChords(p, v, u0, h, i0, stride, n, mlo, mhi, lo, hi);
+    } else {
+      if (frustum) chords_sse2::frustumChords(p, v, u0, h, i0, stride, n, mlo, mhi, lo, hi);
+      else chords_sse2::sphereChords(p, v, u0, h, i0, stride, n, mlo, mhi, lo, hi);
+    }
+    return;
+  }
+#endif
+  for (int k = 0; k < n; ++k) {
+    Iv iv;
+    if (!(p.boxD1 < mlo[k] || p.boxD0 > mhi[k])) iv = rayPieceInterval(p, u0 + (i0 + k * stride + 0.5) * h, v, d);
+    lo[k] = iv.lo;
+    hi[k] = iv.hi;
+  }
+}
+
 // The u range of row v that can meet the piece: the row's section of the shadow of the piece's
 // bounding capsule (the projected axis segment grown by its radius), clipped to the piece's box.
 // A superset of the rays that meet the piece; the chords decide.
@@ -767,6 +838,18 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
   RayPiece rp[kMaxPieces];
   int lo[kMaxPieces], hi[kMaxPieces], act[kMaxPieces];
   Iv ivs[kMaxBodySegments];
+  // One chunk of a row: its candidate rays, their material's extent along the rays (+inf, -inf
+  // for the others), and each active piece's chords (room for a vector past the last ray).
+  constexpr int kChunk = 64;
+  struct Candidate {
+    const DexelSegment* sg;
+    uint32_t count;
+    int k; // ray c0 + k stride of the chunk
+  };
+  Candidate cand[kChunk];
+  double kMlo[kChunk + kMaxLanes], kMhi[kChunk + kMaxLanes];
+  double chLo[kMaxPieces][kChunk + kMaxLanes], chHi[kMaxPieces][kChunk + kMaxLanes];
+  const DexelKernel kernel = s_dexelKernel.load(std::memory_order_relaxed);
   for (int d = 0; d < 3; ++d) {
     const Family& f = m_fam[d];
     if (f.nu == 0) continue;
@@ -809,74 +892,115 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
       }
       if (nAct == 0) continue;
       const Ray* rowRays = f.rays.data() + size_t(j) * size_t(f.nu);
-      for (int i = ia; i <= ib; i += stride) {
-        const DexelSegment& tile = tileRow[i / kTile];
-        if (!(double(tile.t1) >= dLo && double(tile.t0) <= dHi)) { // no material near the tool in this tile
+      // The row in chunks of up to kChunk rays: first the rays with material near the tool
+      // (candidates), then each piece's chords over the span of candidates in its range
+      // (rowChords, a vector of rays at a time; empty where the piece is out of range or away
+      // from the ray's material), then the merge with the material segments ray by ray.
+      for (int c0 = ia; c0 <= ib; c0 += kChunk * stride) {
+        const int n = std::min(kChunk, (ib - c0) / stride + 1);
+        int nr = 0;
+        std::fill(kMlo, kMlo + n + kMaxLanes, kInf); // past n: the kernels' last vector reads it
+        std::fill(kMhi, kMhi + n + kMaxLanes, -kInf);
+        for (int k = 0; k < n;) {
+          const int i = c0 + k * stride;
+          // The chunk's rays in this tile: up to the first multiple of stride in the next one.
           const int next = ((i / kTile + 1) * kTile + stride - 1) / stride * stride;
-          i = next - stride;
-          continue;
-        }
-        const Ray& r = rowRays[i];
-        if (r.count == 0) continue;
-        const DexelSegment* sg = f.pool.data() + r.first;
-        const double mlo = sg[0].t0, mhi = sg[r.count - 1].t1;
-        if (mhi < dLo || mlo > dHi) continue;
-        const double u = f.u0 + (i + 0.5) * m_h;
-        bool tested = false;
-        int ni = 0;
-        for (int q = 0; q < nBody; ++q) {
-          const RayPiece& pc = rp[act[q]];
-          if (i < lo[q] || i > hi[q] || pc.boxD1 < mlo || pc.boxD0 > mhi) continue;
-          tested = true;
-          const Iv iv = rayPieceInterval(pc, u, v, d);
-          if (!(iv.hi > iv.lo)) continue;
-          int at = ni++;
-          while (at > 0 && ivs[at - 1].lo > iv.lo) {
-            ivs[at] = ivs[at - 1];
-            --at;
+          const int kEnd = std::min(n, (next - c0) / stride);
+          const DexelSegment& tile = tileRow[i / kTile];
+          if (!(double(tile.t1) >= dLo && double(tile.t0) <= dHi)) { // no material near the tool in this tile
+            k = kEnd;
+            continue;
           }
-          ivs[at] = iv;
+          for (; k < kEnd; ++k) {
+            const Ray& r = rowRays[c0 + k * stride];
+            if (r.count == 0) continue;
+            const DexelSegment* sg = f.pool.data() + r.first;
+            const double mlo = sg[0].t0, mhi = sg[r.count - 1].t1;
+            if (mhi < dLo || mlo > dHi) continue;
+            kMlo[k] = mlo;
+            kMhi[k] = mhi;
+            cand[nr++] = Candidate{sg, r.count, k};
+          }
         }
-        Iv civ;
-        for (int q = nBody; q < nAct; ++q) {
-          const RayPiece& pc = rp[act[q]];
-          if (i < lo[q] || i > hi[q] || pc.boxD1 < mlo || pc.boxD0 > mhi) continue;
-          tested = true;
-          civ = hull(civ, rayPieceInterval(pc, u, v, d));
+        res.raysVisited += size_t(nr);
+        if (nr == 0) continue;
+        const int kFirst = cand[0].k, kLast = cand[nr - 1].k;
+        int nbq = 0, ncq = 0; // the chunk's body pieces bq[0..nbq), cutter pieces cq[0..ncq)
+        int bq[kMaxPieces], cq[kMaxPieces];
+        for (int q = 0; q < nAct; ++q) {
+          // The piece's rays lo[q]..hi[q] (lo[q] a multiple of stride, as c0) as chunk indices.
+          const int a = std::max(kFirst, (lo[q] - c0) / stride);
+          const int b = hi[q] < c0 ? -1 : std::min(kLast, (hi[q] - c0) / stride);
+          if (a > b) continue;
+          double* cl = chLo[q];
+          double* chh = chHi[q];
+          for (int k = kFirst; k < a; ++k) cl[k] = kInf, chh[k] = -kInf;
+          rowChords(kernel, rp[act[q]], d, v, f.u0, m_h, c0 + a * stride, stride, b - a + 1, kMlo + a, kMhi + a, cl + a,
+                    chh + a);
+          for (int k = b + 1; k <= kLast; ++k) cl[k] = kInf, chh[k] = -kInf;
+          if (q < nBody) bq[nbq++] = q;
+          else cq[ncq++] = q;
         }
-        res.raysVisited += tested;
-        if (ni == 0 && civ.empty()) continue;
-        int nm = 0;
-        for (int k = 0; k < ni; ++k) {
-          // Stacked pieces meet at a shared end plane: chords that touch there to rounding
-          // (kMergeGap) are one element.
-          if (nm > 0 && ivs[k].lo <= ivs[nm - 1].hi + kMergeGap) ivs[nm - 1].hi = std::max(ivs[nm - 1].hi, ivs[k].hi);
-          else ivs[nm++] = ivs[k];
-        }
-        for (uint32_t s = 0; s < r.count; ++s) {
-          const double s0 = sg[s].t0, s1 = sg[s].t1;
-          if (s1 < dLo) continue;
-          if (s0 > dHi) break;
-          auto emit = [&](double l, double h, bool holder) __attribute__((always_inline)) {
-            const double depth = h - l;
-            ++res.found;
-            if (holder) {
-              res.bodyHit = true;
-              res.bodyDepthMax = std::max(res.bodyDepthMax, depth);
-            } else {
-              res.cutterHit = true;
-              res.cutterDepthMax = std::max(res.cutterDepthMax, depth);
+        // The merge, with the family a constant so that the sinks' points need no switch.
+        auto merge = [&](auto family) __attribute__((always_inline)) {
+          constexpr int D = decltype(family)::value;
+          for (int c = 0; c < nr; ++c) {
+            const Candidate& cd = cand[c];
+            const int k = cd.k;
+            int ni = 0;
+            for (int b = 0; b < nbq; ++b) {
+              const Iv iv{chLo[bq[b]][k], chHi[bq[b]][k]};
+              if (!(iv.hi > iv.lo)) continue;
+              int at = ni++;
+              while (at > 0 && ivs[at - 1].lo > iv.lo) {
+                ivs[at] = ivs[at - 1];
+                --at;
+              }
+              ivs[at] = iv;
             }
-            sink(d, u, v, 0.5 * (s0 + s1), 0.5 * (l + h), depth, holder);
-          };
-          for (int k = 0; k < nm; ++k) {
-            const double l = std::max(s0, ivs[k].lo), h = std::min(s1, ivs[k].hi);
-            if (h > l) emit(l, h, true);
+            Iv civ;
+            for (int b = 0; b < ncq; ++b) civ = hull(civ, Iv{chLo[cq[b]][k], chHi[cq[b]][k]});
+            if (ni == 0 && civ.empty()) continue;
+            int nm = 0;
+            for (int m = 0; m < ni; ++m) {
+              // Stacked pieces meet at a shared end plane: chords that touch there to rounding
+              // (kMergeGap) are one element.
+              if (nm > 0 && ivs[m].lo <= ivs[nm - 1].hi + kMergeGap) ivs[nm - 1].hi = std::max(ivs[nm - 1].hi, ivs[m].hi);
+              else ivs[nm++] = ivs[m];
+            }
+            const double u = f.u0 + (c0 + k * stride + 0.5) * m_h;
+            const DexelSegment* sg = cd.sg;
+            for (uint32_t s = 0; s < cd.count; ++s) {
+              const double s0 = sg[s].t0, s1 = sg[s].t1;
+              if (s1 < dLo) continue;
+              if (s0 > dHi) break;
+              auto emit = [&](double l, double h, bool holder) __attribute__((always_inline)) {
+                const double depth = h - l;
+                ++res.found;
+                if (holder) {
+                  res.bodyHit = true;
+                  res.bodyDepthMax = std::max(res.bodyDepthMax, depth);
+                } else {
+                  res.cutterHit = true;
+                  res.cutterDepthMax = std::max(res.cutterDepthMax, depth);
+                }
+                sink(D, u, v, 0.5 * (s0 + s1), 0.5 * (l + h), depth, holder);
+              };
+              for (int m = 0; m < nm; ++m) {
+                const double l = std::max(s0, ivs[m].lo), h = std::min(s1, ivs[m].hi);
+                if (h > l) emit(l, h, true);
+              }
+              if (!civ.empty()) {
+                const double l = std::max(s0, civ.lo), h = std::min(s1, civ.hi);
+                if (h > l) emit(l, h, false);
+              }
+            }
           }
-          if (!civ.empty()) {
-            const double l = std::max(s0, civ.lo), h = std::min(s1, civ.hi);
-            if (h > l) emit(l, h, false);
-          }
+        };
+        switch (d) {
+        case 0: merge(std::integral_constant<int, 0>{}); break;
+        case 1: merge(std::integral_constant<int, 1>{}); break;
+        default: merge(std::integral_constant<int, 2>{}); break;
         }
       }
     }
@@ -884,6 +1008,23 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
   }
   resOut = res;
   return sink;
+}
+
+bool setDexelKernel(DexelKernel kernel) {
+  if (kernel > bestKernel()) return false;
+  s_dexelKernel.store(kernel, std::memory_order_relaxed);
+  return true;
+}
+
+DexelKernel dexelKernel() { return s_dexelKernel.load(std::memory_order_relaxed); }
+
+const char* dexelKernelName(DexelKernel kernel) {
+  switch (kernel) {
+  case DexelKernel::Scalar: return "scalar";
+  case DexelKernel::Sse2: return "sse2";
+  case DexelKernel::Avx2: return "avx2";
+  }
+  return "?";
 }
 
 DexelQueryResult DexelVolume::interference(const Tool& tool, const Vec3& ref, const Vec3& axis, DexelHit* out,

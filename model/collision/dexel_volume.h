@@ -34,10 +34,12 @@
 // are one element. Traversal, per family and per row of rays: each tool piece (shank, each
 // holder, the cutter's parts) gives the row's range of rays from the shadow of its bounding
 // capsule (the projected axis segment grown by its radius, in closed form), kept only where a
-// tile of 8 x 8 rays has material along the piece's extent; each ray in range then gets the
-// piece's chord in closed form (a quadratic for cylinders, cones and the ball; the bull-nose
-// torus by a 1D search). The cost is about one chord per ray in the tool's shadow near material
-// (not per ray of a bounding box). The query is const, allocates nothing, and writes at most
+// tile of 8 x 8 rays has material along the piece's extent; each ray in range with material
+// along the tool's extent then gets the piece's chord in closed form (a quadratic for cylinders,
+// cones and the ball; the bull-nose torus by a 1D search), for up to 64 rays of a row at once
+// (cylinders, cones not seen along their axis and the ball a vector of rays per instruction,
+// DexelKernel; the same chords bit for bit), and is merged with the ray's segments. The cost is
+// about one chord per ray in the tool's shadow near material (not per ray of a bounding box). The query is const, allocates nothing, and writes at most
 // `capacity` hits (truncated reports the rest). interferenceSums() walks the same elements and
 // accumulates the force model's sums instead of a list (DexelForceSums).
 //
@@ -102,7 +104,7 @@ struct DexelQueryResult {
   bool cutterHit = false;    // the cutting portion meets material
   double bodyDepthMax = 0;   // longest body penetration along any ray [mm]
   double cutterDepthMax = 0;
-  size_t raysVisited = 0;    // rays tested exactly (inside a piece's bounds, near its material)
+  size_t raysVisited = 0;    // rays tested exactly (in a piece's row range, material along the tool's extent)
 };
 
 // The sums eqs. 9-13 need, accumulated over the intersected dexel elements without a list: per
@@ -130,6 +132,17 @@ struct PortionCentres {
   Vec3 cutter = Vec3::Zero();
 };
 PortionCentres portionCentres(const Tool& tool, const Vec3& ref, const Vec3& axis);
+
+// The instruction set that computes the interference queries' chords (one row of rays at a
+// time): Scalar (ray by ray), Sse2 (two rays per instruction, the x86-64 baseline) or Avx2
+// (four). All give the same results bit for bit; the default is the best the CPU runs. For tests
+// and benchmarks: setDexelKernel changes it for the whole process (queries in flight keep the
+// one they started with) and returns false, changing nothing, when the CPU or the build cannot
+// run that kernel.
+enum class DexelKernel : uint8_t { Scalar, Sse2, Avx2 };
+bool setDexelKernel(DexelKernel kernel);
+DexelKernel dexelKernel();
+const char* dexelKernelName(DexelKernel kernel);
 
 class DexelVolume {
 public:

@@ -263,6 +263,106 @@ TEST(DexelBrute, SumsEqualTheSumOfTheListedHits) {
   }
 }
 
+// The row kernels (scalar, SSE2, AVX2, as far as the CPU runs them) give the same hits bit for
+// bit and the same sums, at stride 1 and 2, on random postures of every cutter kind, including
+// deep ones (the holder buried, axes near horizontal); the deep ones also against brute force.
+TEST(DexelBrute, RowKernelsAgreeBitForBitAndDeepPosturesMatchBruteForce) {
+  const DexelVolume vol = holedBlock(0.5);
+  const char* specs[] = {"ball:d=6,flute=12,shank=10,holder=16x8,clearance=0.2",
+                         "flat:d=5,flute=6,shank=8,shankd=4,holder=12x6",
+                         "bull:d=8,rc=1.5,flute=5,shank=8,holder=14x6,clearance=0.3",
+                         "taper:d=3,angle=8,flute=10,shank=6,holder=12x8"};
+  const DexelKernel best = dexelKernel();
+  std::vector<DexelKernel> kernels;
+  for (DexelKernel k : {DexelKernel::Scalar, DexelKernel::Sse2, DexelKernel::Avx2})
+    if (setDexelKernel(k)) kernels.push_back(k);
+  ASSERT_TRUE(setDexelKernel(best));
+  ASSERT_FALSE(kernels.empty());
+  EXPECT_EQ(kernels.front(), DexelKernel::Scalar);
+  std::mt19937_64 rng(2026);
+  std::uniform_real_distribution<double> U(-1, 1);
+  size_t compared = 0, deepHits = 0;
+  for (const char* spec : specs) {
+    const Tool tool = parseToolSpec(spec);
+    for (int p = 0; p < 4; ++p) {
+      // p 0, 1: near the top, axis within 75 deg of +z; p 2, 3: deep, the axis tilted 60-85 deg
+      // so that the shank and holder lie across the block.
+      const bool deep = p >= 2;
+      Vec3 axis = Vec3(U(rng), U(rng), 1.2 + 0.5 * U(rng)).normalized();
+      if (deep) {
+        const double tilt = deg2rad(72.5 + 12.5 * U(rng)), az = kPi * U(rng);
+        axis = Vec3(std::sin(tilt) * std::cos(az), std::sin(tilt) * std::sin(az), std::cos(tilt));
+      }
+      const Vec3 ref = deep ? Vec3(3 * U(rng), 3 * U(rng), -5 + U(rng)) : Vec3(4 * U(rng), 4 * U(rng), -4 + 3 * U(rng));
+      for (int stride : {1, 2}) {
+        std::vector<std::vector<DexelHit>> lists;
+        std::vector<DexelForceSums> sums;
+        for (DexelKernel k : kernels) {
+          ASSERT_TRUE(setDexelKernel(k));
+          std::vector<DexelHit> hits(200000);
+          const DexelQueryResult r = vol.interference(tool, ref, axis, hits.data(), hits.size(), stride);
+          ASSERT_FALSE(r.truncated);
+          hits.resize(r.count);
+          lists.push_back(hits);
+          sums.push_back(vol.interferenceSums(tool, ref, axis, stride));
+          EXPECT_EQ(sums.back().query.found, r.found);
+        }
+        ASSERT_TRUE(setDexelKernel(best));
+        for (size_t k = 1; k < kernels.size(); ++k) {
+          const char* name = dexelKernelName(kernels[k]);
+          ASSERT_EQ(lists[k].size(), lists[0].size()) << spec << " posture " << p << " " << name;
+          for (size_t q = 0; q < lists[0].size(); ++q) {
+            const DexelHit &a = lists[0][q], &b = lists[k][q];
+            ASSERT_TRUE(a.centre == b.centre && a.mid == b.mid && a.depth == b.depth && a.holder == b.holder &&
+                        a.family == b.family)
+                << spec << " posture " << p << " stride " << stride << " " << name << " hit " << q;
+          }
+          for (int portion = 0; portion < 2; ++portion) {
+            EXPECT_EQ(sums[k].hits[portion], sums[0].hits[portion]) << name;
+            EXPECT_EQ(sums[k].depth[portion], sums[0].depth[portion]) << name;
+            EXPECT_EQ(sums[k].force[portion], sums[0].force[portion]) << name;
+            EXPECT_EQ(sums[k].moment[portion], sums[0].moment[portion]) << name;
+          }
+          EXPECT_EQ(sums[k].query.raysVisited, sums[0].query.raysVisited) << name;
+          ++compared;
+        }
+      }
+      if (!deep) continue;
+      // Deep: every ray's hits against brute force (depth, mid point and element centre).
+      const HitMap want = bruteInterference(vol, tool, ref, axis);
+      std::vector<DexelHit> hits(200000);
+      const DexelQueryResult r = vol.interference(tool, ref, axis, hits.data(), hits.size());
+      ASSERT_FALSE(r.truncated);
+      EXPECT_TRUE(r.bodyHit) << spec << " posture " << p << ": the deep posture must bury the body";
+      HitMap got;
+      for (size_t k = 0; k < r.count; ++k) {
+        const DexelHit& h = hits[k];
+        const int d = h.family;
+        const int i = int(std::lround((h.mid[(d + 1) % 3] - vol.area().min[(d + 1) % 3]) / vol.spacing() - 0.5));
+        const int j = int(std::lround((h.mid[(d + 2) % 3] - vol.area().min[(d + 2) % 3]) / vol.spacing() - 0.5));
+        got[{d, i, j, h.holder}].push_back({h.mid[d] - 0.5 * h.depth, h.mid[d] + 0.5 * h.depth, 2 * h.centre[d], 0});
+      }
+      size_t n = 0;
+      for (const auto& [key, list] : want) {
+        n += list.size();
+        const auto it = got.find(key);
+        ASSERT_NE(it, got.end()) << spec << " deep posture " << p << " family " << std::get<0>(key);
+        ASSERT_EQ(it->second.size(), list.size()) << spec << " deep posture " << p;
+        for (size_t q = 0; q < list.size(); ++q) {
+          EXPECT_NEAR(it->second[q].lo, list[q].lo, 1e-6) << spec << " deep posture " << p;
+          EXPECT_NEAR(it->second[q].hi, list[q].hi, 1e-6) << spec << " deep posture " << p;
+          EXPECT_NEAR(it->second[q].s0, list[q].s0 + list[q].s1, 1e-9) << "centre of the segment";
+        }
+      }
+      EXPECT_EQ(got.size(), want.size()) << spec << " deep posture " << p;
+      EXPECT_EQ(r.found, n) << spec << " deep posture " << p;
+      deepHits += n;
+    }
+  }
+  EXPECT_EQ(compared, 4u * 4u * 2u * (kernels.size() - 1));
+  EXPECT_GT(deepHits, 8000u); // the deep postures do bury the tool
+}
+
 // ==================================================================== sweeps
 
 namespace {

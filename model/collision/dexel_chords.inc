@@ -1,0 +1,96 @@
+// The interference query's chord kernels, one row of rays at a time: included by dexel_volume.cpp
+// once per instruction set, inside a namespace that defines Vd (a GCC vector of kLanes doubles)
+// and vsqrt(Vd). Each kernel evaluates the same expressions, in the same order, as the scalar
+// per-ray chord (rayFrustum / rayPieceInterval's sphere case) lane by lane with no fused
+// multiply-add, so the chords are equal bit for bit; only the empty chords are written in one
+// form (lo = +inf, hi = -inf), which every reader treats like the scalar path's empty intervals.
+//
+// Rays k = 0..n-1 of row v are those at u = u0 + (i0 + k stride + 0.5) h. The kernels write
+// lo[k], hi[k] for k < n rounded up to kLanes (the caller's buffers have room), and leave the
+// chord empty where the ray's material [mlo[k], mhi[k]] lies outside the piece's extent along
+// the rays (p.boxD0 .. p.boxD1), as the scalar path skips such a piece.
+
+[[gnu::always_inline]] inline Vd splat(double x) { return Vd{} + x; }
+
+// The lanes' ray indices i0 + (k + l) stride, as doubles (exact).
+[[gnu::always_inline]] inline Vd laneIndices(int i0, int stride) {
+  Vd di = {};
+  for (int l = 0; l < kLanes; ++l) di[l] = double(i0 + l * stride);
+  return di;
+}
+
+// raySlab for a vector of heights: t with h0 + t ad in [0, len].
+[[gnu::always_inline]] inline void slabLanes(const Vd& h0, double invAd, double len, Vd& slo, Vd& shi) {
+  const Vd inf = splat(kInf);
+  if (invAd == 0) {
+    const auto in = (h0 >= 0) & (h0 <= len);
+    slo = in ? -inf : inf;
+    shi = in ? inf : -inf;
+    return;
+  }
+  const Vd t0 = -h0 * invAd, t1 = (len - h0) * invAd;
+  slo = t1 < t0 ? t1 : t0; // std::min(t0, t1)
+  shi = t0 < t1 ? t1 : t0; // std::max(t0, t1)
+}
+
+// rayFrustum for a piece whose chord quadratic has A > 0 (|A| >= 1e-14): a cylinder or a cone
+// not seen along its axis.
+void frustumChords(const RayPiece& p, double v, double u0, double h, int i0, int stride, int n, const double* mlo,
+                   const double* mhi, double* lo, double* hi) {
+  const double dv = v - p.bv, dd = -p.bd;
+  const double dvav = dv * p.av, ddad = dd * p.ad, dvdv = dv * dv, dddd = dd * dd;
+  const Vd inf = splat(kInf), zero = splat(0.0);
+  Vd di = laneIndices(i0, stride);
+  const double step = double(kLanes) * double(stride);
+  for (int k = 0; k < n; k += kLanes, di += step) {
+    const Vd u = u0 + (di + 0.5) * h;
+    const Vd du = u - p.bu;
+    const Vd h0 = (du * p.au + dvav) + ddad;
+    Vd slo, shi;
+    slabLanes(h0, p.invAd, p.len, slo, shi);
+    const Vd R0 = p.r0 + p.k * h0;
+    const Vd B = (dd - p.ad * h0) - R0 * p.Rk;
+    const Vd C = (((du * du + dvdv) + dddd) - h0 * h0) - R0 * R0;
+    const Vd disc = B * B - p.A * C;
+    const Vd s = vsqrt(disc >= 0 ? disc : zero);
+    const Vd qlo = (-B - s) * p.invA, qhi = (-B + s) * p.invA;
+    const Vd l = slo < qlo ? qlo : slo;  // std::max(slab.lo, lo)
+    const Vd hh = qhi < shi ? qhi : shi; // std::min(slab.hi, hi)
+    Vd ml, mh;
+    __builtin_memcpy(&ml, mlo + k, sizeof(Vd));
+    __builtin_memcpy(&mh, mhi + k, sizeof(Vd));
+    const auto ok = (disc >= 0) & (l <= hh) & (ml <= p.boxD1) & (mh >= p.boxD0);
+    const Vd outLo = ok ? l : inf, outHi = ok ? hh : -inf;
+    __builtin_memcpy(lo + k, &outLo, sizeof(Vd));
+    __builtin_memcpy(hi + k, &outHi, sizeof(Vd));
+  }
+}
+
+// rayPieceInterval's SphereSlab case: the ball (or the taper's tip ball) cut by its slab.
+void sphereChords(const RayPiece& p, double v, double u0, double h, int i0, int stride, int n, const double* mlo,
+                  const double* mhi, double* lo, double* hi) {
+  const double dv = v - p.bv, dvdv = dv * dv, r0r0 = p.r0 * p.r0;
+  const double vsvav = (v - p.sv) * p.av, sdad = p.sd * p.ad;
+  const Vd inf = splat(kInf), zero = splat(0.0);
+  Vd di = laneIndices(i0, stride);
+  const double step = double(kLanes) * double(stride);
+  for (int k = 0; k < n; k += kLanes, di += step) {
+    const Vd u = u0 + (di + 0.5) * h;
+    const Vd du = u - p.bu;
+    const Vd disc = (r0r0 - du * du) - dvdv;
+    const Vd s = vsqrt(disc >= 0 ? disc : zero);
+    const Vd h0 = ((u - p.su) * p.au + vsvav) - sdad;
+    Vd slo, shi;
+    slabLanes(h0, p.invAd, p.slabLen, slo, shi);
+    const Vd alo = p.bd - s, ahi = p.bd + s;
+    const Vd l = alo < slo ? slo : alo;  // std::max(a.lo, b.lo)
+    const Vd hh = shi < ahi ? shi : ahi; // std::min(a.hi, b.hi)
+    Vd ml, mh;
+    __builtin_memcpy(&ml, mlo + k, sizeof(Vd));
+    __builtin_memcpy(&mh, mhi + k, sizeof(Vd));
+    const auto ok = (disc >= 0) & (l <= hh) & (ml <= p.boxD1) & (mh >= p.boxD0);
+    const Vd outLo = ok ? l : inf, outHi = ok ? hh : -inf;
+    __builtin_memcpy(lo + k, &outLo, sizeof(Vd));
+    __builtin_memcpy(hi + k, &outHi, sizeof(Vd));
+  }
+}
