@@ -7,7 +7,8 @@
 // first --brute postures), the points query's former k-DOP walk (points_kdop_tree), and FCL 0.7
 // (BVHModel<OBBRSS> and BVHModel<KDOP<24>> against fcl::Cylinder for each shank/holder segment;
 // distance on the first --fcl-distance postures), then how often they agree. --profile lists the slowest 1% of points queries with the tree nodes
-// and points each tested (on stderr).
+// and points each tested, and the slowest 1% of markings with their work counts, page faults and
+// their time when the markings are replayed alone (on stderr).
 #include "app/bench_timing.h"
 #include "app/command.h"
 #include "app/part_source.h"
@@ -25,6 +26,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <sys/resource.h>
 #include <time.h>
 
 namespace {
@@ -219,6 +221,20 @@ int runBenchCollision(Args& a) {
   std::vector<uint32_t> ptsNodes(postures.size()), ptsTested(postures.size());
   std::vector<int> exSegment(postures.size());
   size_t marked = 0;
+  // Per marking (profile): the marker's counters, the triangles it marked and the page faults
+  // of the thread during it (getrusage outside the timed call).
+  struct MarkProfile {
+    hc::TriangleMarker::Stats stats;
+    size_t newly = 0;
+    long minflt = 0, majflt = 0;
+  };
+  std::vector<MarkProfile> markProf(profile ? postures.size() : 0);
+  auto faults = [](long& minflt, long& majflt) {
+    rusage ru{};
+    getrusage(RUSAGE_THREAD, &ru);
+    minflt = ru.ru_minflt;
+    majflt = ru.ru_majflt;
+  };
   for (size_t i = 0; i < postures.size(); ++i) {
     const Posture& p = postures[i];
     exBool[i] = timed(sBool, [&] { return hc::exactQuery(*part, tool, p.ref, p.axis, boolReq).collides; });
@@ -235,7 +251,17 @@ int runBenchCollision(Args& a) {
     ptsNodes[i] = ptsRes.nodesVisited;
     ptsTested[i] = ptsRes.pointsTested;
     timed(sGouge, [&] { return hc::gougeQuery(*part, tool, p.ref, p.axis).depth; });
+    long min0 = 0, maj0 = 0;
+    if (profile) faults(min0, maj0);
     marked += timed(sMark, [&] { return marker.mark(tool, p.ref, p.axis, tolerance, newly); });
+    if (profile) {
+      MarkProfile& mp = markProf[i];
+      faults(mp.minflt, mp.majflt);
+      mp.minflt -= min0;
+      mp.majflt -= maj0;
+      mp.stats = marker.lastStats();
+      mp.newly = newly.size();
+    }
   }
   // Brute force on the first postures.
   const size_t nb = std::min(size_t(nBrute), postures.size());
@@ -374,6 +400,42 @@ int runBenchCollision(Args& a) {
         });
       std::fprintf(stderr, "%8zu %10.2f %10.2f %8d %10u %10u %12.4f %8d\n", i, sPts.us[i], again.pct(0.0),
                    int(ptsHit[i]), ptsNodes[i], ptsTested[i], exClear[i], exSegment[i]);
+    }
+
+    // Marking: the same sequence replayed alone (marker cleared, nothing else between the
+    // markings, so its data stay in cache), 3 passes; a posture slow in the bench but not here
+    // waits on memory, one slow here too does much work.
+    std::vector<double> aloneMin(postures.size(), hc::kInf);
+    for (int pass = 0; pass < 3; ++pass) {
+      marker.clear();
+      Stat alone{"alone", {}, {}};
+      for (const Posture& p : postures) timed(alone, [&] { return marker.mark(tool, p.ref, p.axis, tolerance, newly); });
+      for (size_t i = 0; i < postures.size(); ++i) aloneMin[i] = std::min(aloneMin[i], alone.us[i]);
+      std::fprintf(stderr, "marking alone, pass %d: median %.2f p99 %.2f max %.2f us\n", pass, alone.pct(0.5),
+                   alone.pct(0.99), alone.max());
+    }
+    long faultPostures = 0, minTotal = 0, majTotal = 0;
+    double worstNoFault = 0;
+    for (size_t i = 0; i < postures.size(); ++i) {
+      minTotal += markProf[i].minflt;
+      majTotal += markProf[i].majflt;
+      if (markProf[i].minflt + markProf[i].majflt > 0) ++faultPostures;
+      else worstNoFault = std::max(worstNoFault, sMark.us[i]);
+    }
+    std::fprintf(stderr,
+                 "marking: page faults during %ld of %zu markings (%ld minor, %ld major); max without a fault %.2f us; "
+                 "alone (least of 3): max %.2f us\n",
+                 faultPostures, postures.size(), minTotal, majTotal, worstNoFault,
+                 *std::max_element(aloneMin.begin(), aloneMin.end()));
+    std::sort(order.begin(), order.end(), [&](size_t x, size_t y) { return sMark.us[x] > sMark.us[y]; });
+    std::fprintf(stderr, "%8s %9s %9s %7s %7s %6s %6s %7s %6s %6s %6s %6s\n", "posture", "us", "alone", "newly",
+                 "nodes", "full", "inside", "tested", "exact", "double", "minflt", "majflt");
+    for (size_t r = 0; r < nSlow; ++r) {
+      const size_t i = order[r];
+      const MarkProfile& mp = markProf[i];
+      std::fprintf(stderr, "%8zu %9.2f %9.2f %7zu %7u %6u %6u %7u %6u %6u %6ld %6ld\n", i, sMark.us[i], aloneMin[i],
+                   mp.newly, mp.stats.nodes, mp.stats.fullSkips, mp.stats.inside, mp.stats.triangles, mp.stats.exact,
+                   mp.stats.doubles, mp.minflt, mp.majflt);
     }
   }
   if (json) {
