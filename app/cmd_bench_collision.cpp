@@ -229,6 +229,27 @@ int runBenchCollision(Args& a) {
     long minflt = 0, majflt = 0;
   };
   std::vector<MarkProfile> markProf(profile ? postures.size() : 0);
+  // The machine's floor (profile): a fixed spin of about 10 us of thread CPU time, timed the
+  // same way right after each marking. What it loses to interrupts and to other processes'
+  // cache traffic any query of that length loses too.
+  long spinIters = 0;
+  volatile double spinSink = 0;
+  auto spin = [&](long iters) {
+    double x = 1.0;
+    for (long k = 0; k < iters; ++k) x = x * 1.0000001 + 1e-9; // a dependent chain: fixed cycles
+    spinSink = x;
+    return x;
+  };
+  Stat sFloor{"floor", {}, {}};
+  if (profile) {
+    double best = hc::kInf;
+    for (int rep = 0; rep < 20; ++rep) {
+      const double c0 = threadCpuUs();
+      spin(100000);
+      best = std::min(best, threadCpuUs() - c0);
+    }
+    spinIters = std::max(1l, long(100000 * 10.0 / std::max(best, 1e-3)));
+  }
   auto faults = [](long& minflt, long& majflt) {
     rusage ru{};
     getrusage(RUSAGE_THREAD, &ru);
@@ -261,6 +282,7 @@ int runBenchCollision(Args& a) {
       mp.majflt -= maj0;
       mp.stats = marker.lastStats();
       mp.newly = newly.size();
+      timed(sFloor, [&] { return spin(spinIters); });
     }
   }
   // Brute force on the first postures.
@@ -427,6 +449,8 @@ int runBenchCollision(Args& a) {
                  "alone (least of 3): max %.2f us\n",
                  faultPostures, postures.size(), minTotal, majTotal, worstNoFault,
                  *std::max_element(aloneMin.begin(), aloneMin.end()));
+    std::fprintf(stderr, "floor: a fixed 10 us spin timed after each marking: median %.2f p99 %.2f max %.2f us\n",
+                 sFloor.pct(0.5), sFloor.pct(0.99), sFloor.max());
     std::sort(order.begin(), order.end(), [&](size_t x, size_t y) { return sMark.us[x] > sMark.us[y]; });
     std::fprintf(stderr, "%8s %9s %9s %7s %7s %6s %6s %7s %6s %6s %6s %6s\n", "posture", "us", "alone", "newly",
                  "nodes", "full", "inside", "tested", "exact", "double", "minflt", "majflt");
