@@ -431,10 +431,12 @@ int runBenchCollision(Args& a) {
     for (int pass = 0; pass < 3; ++pass) {
       marker.clear();
       Stat alone{"alone", {}, {}};
-      for (const Posture& p : postures) timed(alone, [&] { return marker.mark(tool, p.ref, p.axis, tolerance, newly); });
+      size_t again = 0;
+      for (const Posture& p : postures)
+        again += timed(alone, [&] { return marker.mark(tool, p.ref, p.axis, tolerance, newly); });
       for (size_t i = 0; i < postures.size(); ++i) aloneMin[i] = std::min(aloneMin[i], alone.us[i]);
-      std::fprintf(stderr, "marking alone, pass %d: median %.2f p99 %.2f max %.2f us\n", pass, alone.pct(0.5),
-                   alone.pct(0.99), alone.max());
+      std::fprintf(stderr, "marking alone, pass %d: median %.2f p99 %.2f max %.2f us; %zu triangles marked (in the bench %zu)\n",
+                   pass, alone.pct(0.5), alone.pct(0.99), alone.max(), again, marked);
     }
     long faultPostures = 0, minTotal = 0, majTotal = 0;
     double worstNoFault = 0;

@@ -4,7 +4,9 @@
 #include "model/geom/shapes.h"
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <cstdio>
 #include <set>
+#include <sstream>
 
 using namespace hc;
 using namespace hc::test;
@@ -115,4 +117,44 @@ TEST(CliBenchCollision, JsonHasEveryQuery) {
   EXPECT_DOUBLE_EQ(j["agreement"]["points_vs_brute_points"].get<double>(), 1.0);
   EXPECT_DOUBLE_EQ(j["agreement"]["exact_bool_vs_exact_distance"].get<double>(), 1.0);
   EXPECT_EQ(runHapticam(std::string("bench collision gen:mould:3000 --tool ") + kTool + " --k 7").code, 2);
+}
+
+TEST(CliBenchCollision, ProfileListsTheSlowestMarkings) {
+  const RunResult r = runHapticam(std::string("bench collision gen:mould:3000 --tool ") + kTool +
+                                  " --postures 300 --brute 0 --no-fcl --profile --tolerance 0.2");
+  ASSERT_EQ(r.code, 0) << r.err;
+  // The replays alone mark what the bench marked (the marker cleared before each pass).
+  std::istringstream in(r.err);
+  std::string line;
+  int passes = 0, rows = 0;
+  bool inTable = false, floor = false;
+  while (std::getline(in, line)) {
+    size_t again = 0, bench = 0;
+    int pass = -1;
+    if (std::sscanf(line.c_str(), "marking alone, pass %d: median %*f p99 %*f max %*f us; %zu triangles marked (in the bench %zu)",
+                    &pass, &again, &bench) == 3) {
+      EXPECT_EQ(pass, passes);
+      EXPECT_EQ(again, bench) << line;
+      EXPECT_GT(bench, 0u);
+      ++passes;
+    }
+    floor = floor || line.rfind("floor: ", 0) == 0;
+    if (line.find("newly") != std::string::npos && line.find("minflt") != std::string::npos) {
+      inTable = true;
+      continue;
+    }
+    size_t posture = 0, newly = 0;
+    unsigned nodes = 0, tested = 0;
+    double us = 0, alone = 0;
+    if (inTable && std::sscanf(line.c_str(), "%zu %lf %lf %zu %u %*u %*u %u", &posture, &us, &alone, &newly, &nodes,
+                               &tested) == 6) {
+      EXPECT_LT(posture, 300u);
+      EXPECT_GT(nodes, 0u) << line;
+      EXPECT_GT(alone, 0) << line;
+      ++rows;
+    }
+  }
+  EXPECT_EQ(passes, 3) << r.err;
+  EXPECT_TRUE(floor) << r.err;
+  EXPECT_EQ(rows, 5) << r.err; // the slowest 1%, at least 5
 }
