@@ -378,16 +378,15 @@ size_t TriangleMarker::mark(const Tool& tool, const Vec3& ref, const Vec3& axis,
     } else if (std::min({D[i0], D[i1], D[i2]}) <= T - eps) {
       return true;
     }
-    // Lower bounds over the triangle: the sdf at the centroid less the corners' reach (it is
-    // 1-Lipschitz), then its plane at the centroid, least at a corner (it is convex).
+    // A lower bound over the triangle: the sdf's plane at the centroid (it is convex), least at
+    // a corner. Its unit gradient makes it at least the 1-Lipschitz bound sdf(centroid) less
+    // the corners' reach, so that one is not computed; where the gradient is undefined (the
+    // centroid on the core's boundary) the exact distance decides.
     const Vec3 cen = (w0 + w1 + w2) / 3.0;
     Vec3 q;
     const double dc = coreDistance(r, cen, &q);
-    const double rad =
-        std::sqrt(std::max({(w0 - cen).squaredNorm(), (w1 - cen).squaredNorm(), (w2 - cen).squaredNorm()}));
-    if (dc - rad > T + eps) return false;
     Vec3 g = cen - q;
-    const double gn = g.norm();
+    const double gn = r.segment ? dc : g.norm(); // the segment's distance is |cen - q|
     if (gn > 1e-12) {
       g /= dc < 0 ? -gn : gn;
       if (dc + std::min({g.dot(w0 - cen), g.dot(w1 - cen), g.dot(w2 - cen)}) > T + eps) return false;
