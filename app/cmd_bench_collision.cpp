@@ -1,14 +1,21 @@
 // hapticam bench collision PART --tool SPEC [--postures N] [--k 26] [--brute N] [--fcl-distance N]
-//   [--tolerance MM] [--no-fcl] [--profile] [--json]
+//   [--tolerance MM] [--no-fcl] [--profile] [--json] [--seed N] [--scale S]
 // Random postures near the surface (reference point offset by r along the surface normal of a
-// random surface point, axis within 60 deg of the normal, fixed seed). Times each query kind on
+// random surface point, axis within 60 deg of the normal; --seed, default 20261215). --scale
+// converts a file part's units to mm. Times each query kind on
 // the same postures and prints median, p99 and max microseconds per query: exact (boolean and
 // distance), points, gouge, triangle marking, brute force (all points, all triangles; on the
 // first --brute postures), the points query's former k-DOP walk (points_kdop_tree), and FCL 0.7
 // (BVHModel<OBBRSS> and BVHModel<KDOP<24>> against fcl::Cylinder for each shank/holder segment;
-// distance on the first --fcl-distance postures), then how often they agree. --profile lists the slowest 1% of points queries with the tree nodes
-// and points each tested, and the slowest 1% of markings with their work counts, page faults and
-// their time when the markings are replayed alone (on stderr).
+// distance on the first --fcl-distance postures), then how often they agree. Beside the times,
+// the minor page faults the timed queries took (getrusage, read outside the timed window).
+// --profile lists (on stderr) the slowest 1% of points queries with the tree nodes and points
+// each tested; the slowest 1% of markings with their work counts, page faults and their time
+// when the markings are replayed alone; and the slowest exact boolean, exact distance and gouge
+// queries with the tree nodes bounded, the triangles resolved exactly, their page faults and
+// the least time of five re-runs of the same posture: a re-run as slow as the first is the
+// query's own work (an algorithmic tail), a fast one points at the machine, the cache or a
+// first touch of memory.
 #include "app/bench_timing.h"
 #include "app/command.h"
 #include "app/part_source.h"
@@ -89,6 +96,7 @@ using hc::app::threadCpuUs;
 struct Stat {
   std::string name;
   std::vector<double> us, wallUs;
+  std::vector<long> faults; // minor page faults per query (when timed with timedFaults)
   double pct(double q) const { return percentile(us, q); }
   double max() const { return us.empty() ? 0 : *std::max_element(us.begin(), us.end()); }
   double wallPct(double q) const { return percentile(wallUs, q); }
@@ -96,6 +104,33 @@ struct Stat {
 };
 
 using hc::app::timed;
+
+// Minor page faults of this thread so far.
+long minorFaults() {
+  rusage ru;
+  getrusage(RUSAGE_THREAD, &ru);
+  return ru.ru_minflt;
+}
+
+// timed(), and the minor faults the call took (read outside the timed window) in st.faults.
+template <class F>
+auto timedFaults(Stat& st, F&& f) {
+  const long f0 = minorFaults();
+  auto r = timed(st, std::forward<F>(f));
+  st.faults.push_back(minorFaults() - f0);
+  return r;
+}
+
+// Faults summary of a Stat: the total and the number of queries that took any.
+std::pair<long, size_t> faultSummary(const Stat& s) {
+  long total = 0;
+  size_t queries = 0;
+  for (long f : s.faults) {
+    total += f;
+    queries += f > 0;
+  }
+  return {total, queries};
+}
 
 // Brute force over every mesh point: the minimum signed distance to the body segments.
 double brutePoints(const hc::PartModel& part, const hc::geom::Frustum* f, int nf) {
@@ -167,15 +202,23 @@ int runBenchCollision(Args& a) {
   const bool json = a.flag("json");
   const bool noFcl = a.flag("no-fcl");
   const bool profile = a.flag("profile");
+  const long seed = a.integer("seed", 20261215);
+  const double scale = a.number("scale", 1.0);
   a.finish();
   if (!toolText) throw InputError("argument", "--tool SPEC is required (e.g. ball:d=6,flute=20,shank=40)");
   if (n < 1 || n > 10000000) throw InputError("argument", "--postures must be 1..10000000");
   if (nBrute < 0 || nFclDist < 0) throw InputError("argument", "--brute and --fcl-distance must be >= 0");
   if (!(tolerance >= 0)) throw InputError("argument", "--tolerance must be >= 0");
+  if (seed < 0) throw InputError("argument", "--seed must be >= 0");
+  if (!(scale > 0)) throw InputError("argument", "--scale must be > 0");
   hc::KdopTree::directions(k); // validates k
   const hc::Tool tool = hc::parseToolSpec(*toolText);
 
-  hc::TriMesh mesh = hc::app::loadPart(partArg);
+  hc::ImportOptions importOpt;
+  importOpt.scale = scale;
+  if (scale != 1.0 && hc::app::isGeneratedPart(partArg))
+    throw InputError("argument", "--scale applies to a part file, not to generated part " + partArg);
+  hc::TriMesh mesh = hc::app::loadPart(partArg, importOpt);
   hc::PartModelOptions opt;
   opt.k = k;
   auto t0 = Clock::now();
@@ -197,14 +240,14 @@ int runBenchCollision(Args& a) {
     fromTreesMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   }
 
-  const std::vector<Posture> postures = makePostures(*part, size_t(n), tool.radius(), 60.0, 20261215);
+  const std::vector<Posture> postures = makePostures(*part, size_t(n), tool.radius(), 60.0, uint64_t(seed));
   const std::vector<Posture> warm = makePostures(*part, 50, tool.radius(), 60.0, 7);
   hc::BodySegment segs[hc::kMaxBodySegments];
   const int ns = tool.bodySegmentsInto(segs);
 
-  Stat sBool{"exact_bool", {}, {}}, sDist{"exact_distance", {}, {}}, sPts{"points", {}, {}},
-      sPtsKdop{"points_kdop_tree", {}, {}}, sGouge{"gouge", {}, {}},
-      sMark{"marking", {}, {}}, sBruteP{"brute_points", {}, {}}, sBruteT{"brute_triangles", {}, {}};
+  Stat sBool{"exact_bool", {}, {}, {}}, sDist{"exact_distance", {}, {}, {}}, sPts{"points", {}, {}, {}},
+      sPtsKdop{"points_kdop_tree", {}, {}, {}}, sGouge{"gouge", {}, {}, {}},
+      sMark{"marking", {}, {}, {}}, sBruteP{"brute_points", {}, {}, {}}, sBruteT{"brute_triangles", {}, {}, {}};
   hc::ExactRequest boolReq;
   boolReq.wantDistance = false;
   hc::PointsRequest ptsReq;
@@ -219,6 +262,10 @@ int runBenchCollision(Args& a) {
   std::vector<char> exBool(postures.size()), ptsHit(postures.size()), ptsKdop(postures.size());
   std::vector<double> exClear(postures.size());
   std::vector<uint32_t> ptsNodes(postures.size()), ptsTested(postures.size());
+  // Work counters of the exact and gouge queries, per posture.
+  std::vector<uint32_t> boolNodes(postures.size()), boolTris(postures.size()), distNodes(postures.size()),
+      distTris(postures.size()), gougeNodes(postures.size()), gougeTris(postures.size());
+  std::vector<double> gougeDepth(postures.size());
   std::vector<int> exSegment(postures.size());
   size_t marked = 0;
   // Per marking (profile): the marker's counters, the triangles it marked and the page faults
@@ -240,7 +287,7 @@ int runBenchCollision(Args& a) {
     spinSink = x;
     return x;
   };
-  Stat sFloor{"floor", {}, {}};
+  Stat sFloor{"floor", {}, {}, {}};
   if (profile) {
     double best = hc::kInf;
     for (int rep = 0; rep < 20; ++rep) {
@@ -258,23 +305,35 @@ int runBenchCollision(Args& a) {
   };
   for (size_t i = 0; i < postures.size(); ++i) {
     const Posture& p = postures[i];
-    exBool[i] = timed(sBool, [&] { return hc::exactQuery(*part, tool, p.ref, p.axis, boolReq).collides; });
-    exClear[i] = timed(sDist, [&] {
+    exBool[i] = timedFaults(sBool, [&] {
+      const hc::ExactResult r = hc::exactQuery(*part, tool, p.ref, p.axis, boolReq);
+      boolNodes[i] = r.nodesVisited;
+      boolTris[i] = r.trianglesTested;
+      return r.collides;
+    });
+    exClear[i] = timedFaults(sDist, [&] {
       const hc::ExactResult r = hc::exactQuery(*part, tool, p.ref, p.axis);
       exSegment[i] = r.segment;
+      distNodes[i] = r.nodesVisited;
+      distTris[i] = r.trianglesTested;
       return r.clearance;
     });
-    ptsHit[i] = timed(sPts, [&] {
+    ptsHit[i] = timedFaults(sPts, [&] {
       hc::pointsQuery(*part, tool, p.ref, p.axis, ptsReq, ptsRes);
       return ptsRes.collides;
     });
-    ptsKdop[i] = timed(sPtsKdop, [&] { return pointsKdopTree(*part, tool, p.ref, p.axis); });
+    ptsKdop[i] = timedFaults(sPtsKdop, [&] { return pointsKdopTree(*part, tool, p.ref, p.axis); });
     ptsNodes[i] = ptsRes.nodesVisited;
     ptsTested[i] = ptsRes.pointsTested;
-    timed(sGouge, [&] { return hc::gougeQuery(*part, tool, p.ref, p.axis).depth; });
+    gougeDepth[i] = timedFaults(sGouge, [&] {
+      const hc::GougeResult g = hc::gougeQuery(*part, tool, p.ref, p.axis);
+      gougeNodes[i] = g.nodesVisited;
+      gougeTris[i] = g.trianglesTested;
+      return g.depth;
+    });
     long min0 = 0, maj0 = 0;
     if (profile) faults(min0, maj0);
-    marked += timed(sMark, [&] { return marker.mark(tool, p.ref, p.axis, tolerance, newly); });
+    marked += timedFaults(sMark, [&] { return marker.mark(tool, p.ref, p.axis, tolerance, newly); });
     if (profile) {
       MarkProfile& mp = markProf[i];
       faults(mp.minflt, mp.majflt);
@@ -348,7 +407,7 @@ int runBenchCollision(Args& a) {
       t0 = Clock::now();
       const hc::fclbench::Model model(vtx.data(), part->mesh().vertexCount(), tri.data(), part->mesh().triangleCount(), bv);
       (obb ? fclObbBuildMs : fclKdopBuildMs) = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-      Stat sb{obb ? "fcl_obbrss_bool" : "fcl_kdop24_bool", {}, {}};
+      Stat sb{obb ? "fcl_obbrss_bool" : "fcl_kdop24_bool", {}, {}, {}};
       size_t agree = 0;
       for (const Posture& p : warm) {
         cylinders(p, cyl);
@@ -362,7 +421,7 @@ int runBenchCollision(Args& a) {
       agreement[std::string("exact_vs_") + sb.name] = double(agree) / double(postures.size());
       stats.push_back(sb);
       if (obb) {
-        Stat sd{"fcl_obbrss_distance", {}, {}};
+        Stat sd{"fcl_obbrss_distance", {}, {}, {}};
         const size_t nd = std::min(size_t(nFclDist), postures.size());
         size_t agreeD = 0, freeD = 0;
         for (size_t i = 0; i < nd; ++i) {
@@ -394,7 +453,7 @@ int runBenchCollision(Args& a) {
     std::fprintf(stderr, "points profile: median over all postures: %u nodes, %u points tested\n", median(ptsNodes),
                  median(ptsTested));
     for (int pass = 0; pass < 2; ++pass) {
-      Stat alone{"alone", {}, {}};
+      Stat alone{"alone", {}, {}, {}};
       for (const Posture& p : postures)
         timed(alone, [&] {
           hc::pointsQuery(*part, tool, p.ref, p.axis, ptsReq, ptsRes);
@@ -414,7 +473,7 @@ int runBenchCollision(Args& a) {
       const size_t i = order[r];
       // The same query again, 5 times with warm caches: the least time is its work without the
       // machine's noise.
-      Stat again{"again", {}, {}};
+      Stat again{"again", {}, {}, {}};
       for (int rep = 0; rep < 5; ++rep)
         timed(again, [&] {
           hc::pointsQuery(*part, tool, postures[i].ref, postures[i].axis, ptsReq, ptsRes);
@@ -430,7 +489,7 @@ int runBenchCollision(Args& a) {
     std::vector<double> aloneMin(postures.size(), hc::kInf);
     for (int pass = 0; pass < 3; ++pass) {
       marker.clear();
-      Stat alone{"alone", {}, {}};
+      Stat alone{"alone", {}, {}, {}};
       size_t again = 0;
       for (const Posture& p : postures)
         again += timed(alone, [&] { return marker.mark(tool, p.ref, p.axis, tolerance, newly); });
@@ -463,6 +522,78 @@ int runBenchCollision(Args& a) {
                    mp.newly, mp.stats.nodes, mp.stats.fullSkips, mp.stats.inside, mp.stats.triangles, mp.stats.exact,
                    mp.stats.doubles, mp.minflt, mp.majflt);
     }
+    // The slowest exact and gouge queries (1%, at least 5, at most 25 of each) with their work
+    // and the least time of five re-runs.
+    struct Kind {
+      const char* name;
+      const Stat& st;
+      const std::vector<uint32_t>& nodes;
+      const std::vector<uint32_t>& tris;
+      const std::vector<double>& value; // clearance (exact) or depth (gouge)
+      bool boolOnly, gouge;
+    };
+    const std::vector<double> boolValue(exBool.begin(), exBool.end());
+    const Kind kinds[] = {{"exact_bool", sBool, boolNodes, boolTris, boolValue, true, false},
+                          {"exact_distance", sDist, distNodes, distTris, exClear, false, false},
+                          {"gouge", sGouge, gougeNodes, gougeTris, gougeDepth, false, true}};
+    auto runKind = [&](const Kind& kd, const Posture& p) {
+      if (kd.gouge) return hc::gougeQuery(*part, tool, p.ref, p.axis).depth;
+      return hc::exactQuery(*part, tool, p.ref, p.axis, kd.boolOnly ? boolReq : hc::ExactRequest{}).clearance;
+    };
+    for (const Kind& kd : kinds) {
+      // Every posture three times, the least time each: the query's own work (the machine's
+      // stalls and cold caches mostly left out), to tell an algorithmic worst case.
+      std::vector<double> best(postures.size(), hc::kInf);
+      for (int rep = 0; rep < 3; ++rep)
+        for (size_t i = 0; i < postures.size(); ++i) {
+          Stat one{"one", {}, {}, {}};
+          timed(one, [&] { return runKind(kd, postures[i]); });
+          best[i] = std::min(best[i], one.us[0]);
+        }
+      const size_t worst = size_t(std::max_element(best.begin(), best.end()) - best.begin());
+      // The floor: one median-cost posture run as many times as there are postures; its tail is
+      // the machine's (the same work every time).
+      std::vector<size_t> byBest(postures.size());
+      for (size_t i = 0; i < byBest.size(); ++i) byBest[i] = i;
+      std::nth_element(byBest.begin(), byBest.begin() + byBest.size() / 2, byBest.end(),
+                       [&](size_t x, size_t y) { return best[x] < best[y]; });
+      const size_t mid = byBest[byBest.size() / 2];
+      Stat floor{"floor", {}, {}, {}};
+      for (size_t r = 0; r < postures.size(); ++r) timedFaults(floor, [&] { return runKind(kd, postures[mid]); });
+      std::fprintf(stderr,
+                   "%s best of 3 per posture: median %.2f p99 %.2f max %.2f us (posture %zu); floor, posture %zu "
+                   "x %zu: median %.2f p99 %.2f max %.2f us\n",
+                   kd.name, percentile(best, 0.5), percentile(best, 0.99), best[worst], worst, mid, postures.size(),
+                   floor.pct(0.5), floor.pct(0.99), floor.max());
+    }
+    for (const Kind& kd : kinds) {
+      std::vector<size_t> ord(postures.size());
+      for (size_t i = 0; i < ord.size(); ++i) ord[i] = i;
+      std::sort(ord.begin(), ord.end(), [&](size_t x, size_t y) { return kd.st.us[x] > kd.st.us[y]; });
+      const size_t nk = std::min(ord.size(), std::min<size_t>(25, std::max<size_t>(5, ord.size() / 100)));
+      auto median = [](std::vector<uint32_t> v) {
+        std::sort(v.begin(), v.end());
+        return v.empty() ? 0u : v[v.size() / 2];
+      };
+      const auto [faultTotal, faultQueries] = faultSummary(kd.st);
+      std::fprintf(stderr,
+                   "%s profile: median over all postures: %u nodes, %u triangles; minor faults in the timed "
+                   "queries: %ld in %zu queries\n",
+                   kd.name, median(kd.nodes), median(kd.tris), faultTotal, faultQueries);
+      std::fprintf(stderr, "%8s %10s %10s %7s %7s %10s %10s %12s %8s\n", "posture", "us", "rerun_min", "faults",
+                   "rerun_f", "nodes", "triangles", kd.gouge ? "depth" : (kd.boolOnly ? "collides" : "clearance"),
+                   "segment");
+      for (size_t r = 0; r < nk; ++r) {
+        const size_t i = ord[r];
+        const Posture& p = postures[i];
+        Stat again{"again", {}, {}, {}};
+        for (int rep = 0; rep < 5; ++rep)
+          timedFaults(again, [&] { return runKind(kd, p); });
+        std::fprintf(stderr, "%8zu %10.2f %10.2f %7ld %7ld %10u %10u %12.4f %8d\n", i, kd.st.us[i], again.pct(0.0),
+                     kd.st.faults[i], faultSummary(again).first, kd.nodes[i], kd.tris[i], kd.value[i],
+                     kd.gouge ? -1 : exSegment[i]);
+      }
+    }
   }
   if (json) {
     nlohmann::json j;
@@ -486,7 +617,9 @@ int runBenchCollision(Args& a) {
     for (const Stat& s : stats)
       j["queries"].push_back({{"name", s.name}, {"median_us", s.pct(0.5)}, {"p99_us", s.pct(0.99)},
                               {"max_us", s.max()}, {"n", s.us.size()}, {"wall_median_us", s.wallPct(0.5)},
-                              {"wall_p99_us", s.wallPct(0.99)}, {"wall_max_us", s.wallMax()}});
+                              {"wall_p99_us", s.wallPct(0.99)}, {"wall_max_us", s.wallMax()},
+                              {"minor_faults", faultSummary(s).first},
+                              {"faulting_queries", faultSummary(s).second}});
     j["agreement"] = agreement;
     std::cout << j.dump(2) << "\n";
   } else {
@@ -498,11 +631,12 @@ int runBenchCollision(Args& a) {
                 "exact collisions %zu, points collisions %zu\n",
                 hc::toolSpec(tool).c_str(), postures.size(), exactHits, ptsHits);
     std::printf("times per query in us: thread CPU time (median, p99, max), then wall clock\n");
-    std::printf("%-22s %8s %11s %11s %11s %11s %11s %11s\n", "query", "n", "median", "p99", "max", "wall_med",
-                "wall_p99", "wall_max");
+    std::printf("%-22s %8s %11s %11s %11s %11s %11s %11s %9s\n", "query", "n", "median", "p99", "max", "wall_med",
+                "wall_p99", "wall_max", "faults");
     for (const Stat& s : stats)
-      std::printf("%-22s %8zu %11.2f %11.2f %11.2f %11.2f %11.2f %11.2f\n", s.name.c_str(), s.us.size(), s.pct(0.5),
-                  s.pct(0.99), s.max(), s.wallPct(0.5), s.wallPct(0.99), s.wallMax());
+      std::printf("%-22s %8zu %11.2f %11.2f %11.2f %11.2f %11.2f %11.2f %9ld\n", s.name.c_str(), s.us.size(),
+                  s.pct(0.5), s.pct(0.99), s.max(), s.wallPct(0.5), s.wallPct(0.99), s.wallMax(),
+                  faultSummary(s).first);
     for (auto it = agreement.begin(); it != agreement.end(); ++it)
       std::printf("agreement %s: %.6g\n", it.key().c_str(), it.value().get<double>());
 #ifdef HC_HAVE_FCL
@@ -517,7 +651,7 @@ int runBenchCollision(Args& a) {
 hc::app::CommandRegistrar s_reg{
     {"bench collision", "time the collision queries (exact, points, marking, brute force, FCL)",
      "bench collision PART --tool SPEC [--postures N] [--k 26] [--brute N] [--fcl-distance N] "
-     "[--tolerance MM] [--no-fcl] [--profile] [--json]",
+     "[--tolerance MM] [--no-fcl] [--profile] [--json] [--seed N] [--scale S]",
      runBenchCollision}};
 
 } // namespace

@@ -77,6 +77,10 @@ struct Hit {
   Vec3 onTool = Vec3::Zero();
   Vec3 onPart = Vec3::Zero();
   int32_t triangle = -1;
+  // Work counters (for profiling): tree nodes whose bounds were computed and triangles whose
+  // sdf was resolved exactly (triangleSdf).
+  uint32_t nodes = 0;
+  uint32_t triangles = 0;
 };
 // Lowers hit.value to the minimum sdf over the triangles when below it; boolOnly stops at the
 // first intersecting triangle (hit.value < 0 then). Returns true when hit improved.

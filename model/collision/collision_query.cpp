@@ -130,6 +130,7 @@ namespace {
 // (boolOnly: when it meets the interior). Returns true when hit changed.
 inline bool evalTriangle(const TriMesh& mesh, const FrustumCtx& c, uint32_t t, bool boolOnly, Hit& hit) {
   const double lim = boolOnly ? 0.0 : hit.value;
+  ++hit.triangles;
   const geom::TriangleSdf s = geom::triangleSdf(c.f, mesh.corner(t, 0), mesh.corner(t, 1), mesh.corner(t, 2), lim, boolOnly);
   if (!(s.value < (boolOnly ? 0.0 : hit.value))) return false;
   hit.value = boolOnly ? std::min(hit.value, s.value) : s.value;
@@ -238,6 +239,7 @@ bool depthFirst(const PartModel& part, const FrustumCtx& c, uint32_t root, doubl
     const KdopTree::Node& nd = nodes[e.node];
     if (nd.count == 0) {
       const double la = nodeLowerBound(tree, nd.first, c), lb = nodeLowerBound(tree, nd.first + 1, c);
+      hit.nodes += 2;
       if (la <= lb) { // nearer child on top of the stack
         if (lb < limit) stack[sp++] = Entry{nd.first + 1, lb};
         if (la < limit) stack[sp++] = Entry{nd.first, la};
@@ -266,8 +268,10 @@ bool frustumVsPart(const PartModel& part, const FrustumCtx& c, bool boolOnly, Hi
   const KdopTree& tree = part.triangleTree();
   if (tree.empty()) return false;
   const double lb0 = nodeLowerBound(tree, 0, c);
+  ++hit.nodes;
   if (!(lb0 < (boolOnly ? 0.0 : hit.value))) return false;
   if (boolOnly) return depthFirst(part, c, 0, lb0, true, hit);
+  --hit.nodes; // bodyVsPart bounds the root again
   return bodyVsPart(part, &c, 1, hit) >= 0;
 }
 
@@ -321,6 +325,7 @@ int bodyVsPart(const PartModel& part, const FrustumCtx* ctx, int nc, Hit& hit) {
   };
   for (int i = 0; i < nc; ++i) {
     const double lb = nodeLowerBound(tree, 0, ctx[i]);
+    ++hit.nodes;
     if (lb < hit.value) push(Entry{lb, 0, 0, uint16_t(i)});
   }
   while (n > 0) {
@@ -336,6 +341,7 @@ int bodyVsPart(const PartModel& part, const FrustumCtx* ctx, int nc, Hit& hit) {
     if (nd.count == 0) {
       for (uint32_t ch = nd.first; ch <= nd.first + 1; ++ch) {
         const double lb = nodeBound(tree, ch, c, hit.value);
+        ++hit.nodes;
         if (lb < hit.value) push(Entry{lb, ch, 0, e.seg});
       }
       continue;
@@ -349,6 +355,7 @@ int bodyVsPart(const PartModel& part, const FrustumCtx* ctx, int nc, Hit& hit) {
   }
   if (pendingWitness) {
     const uint32_t t = uint32_t(hit.triangle);
+    ++hit.triangles;
     const geom::TriangleSdf s = geom::triangleSdf(ctx[best].f, mesh.corner(t, 0), mesh.corner(t, 1), mesh.corner(t, 2));
     hit.onTool = s.pointOnTool;
     hit.onPart = s.pointOnTri;
@@ -388,6 +395,8 @@ ExactResult exactQuery(const PartModel& part, const Tool& tool, const Vec3& ref,
   }
   r.clearance = hit.value;
   r.collides = r.clearance < 0;
+  r.nodesVisited = hit.nodes;
+  r.trianglesTested = hit.triangles;
   return r;
 }
 
@@ -660,6 +669,8 @@ GougeResult gougeQuery(const PartModel& part, const Tool& tool, const Vec3& ref,
     g.depth = cc.dilation - hit.value;
     g.deepestPoint = hit.onPart;
   }
+  g.nodesVisited = hit.nodes;
+  g.trianglesTested = hit.triangles;
   return g;
 }
 

@@ -30,6 +30,10 @@ struct ExactResult {
   Vec3 pointOnPart = Vec3::Zero();
   int32_t triangle = -1;
   int32_t segment = -1; // index into tool.bodySegments() of the closest/deepest segment
+  // Work counters of the query (for profiling): tree nodes whose bounds were computed and
+  // triangles resolved exactly (over all segments).
+  uint32_t nodesVisited = 0;
+  uint32_t trianglesTested = 0;
 };
 ExactResult exactQuery(const PartModel& part, const Tool& tool, const Vec3& ref, const Vec3& axis,
                        const ExactRequest& request = {});
@@ -69,6 +73,10 @@ struct GougeResult {
   double depth = 0;          // penetration depth of the cutting portion [mm], 0 if none
   double refDistance = kInf; // distance from the reference point to the part [mm]
   Vec3 deepestPoint = Vec3::Zero();
+  // Work counters of the cutter search (for profiling; the reference point's closest-point
+  // search not included): tree nodes bounded and triangles resolved exactly.
+  uint32_t nodesVisited = 0;
+  uint32_t trianglesTested = 0;
 };
 GougeResult gougeQuery(const PartModel& part, const Tool& tool, const Vec3& ref, const Vec3& axis);
 
