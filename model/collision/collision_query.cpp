@@ -238,7 +238,9 @@ bool depthFirst(const PartModel& part, const FrustumCtx& c, uint32_t root, doubl
     if (!(e.lb < limit)) continue;
     const KdopTree::Node& nd = nodes[e.node];
     if (nd.count == 0) {
-      const double la = nodeLowerBound(tree, nd.first, c), lb = nodeLowerBound(tree, nd.first + 1, c);
+      // The finer bound (gradient plane and normal slab): a body just clear of a wide patch of
+      // surface leaves thousands of nodes within the cheap bound's slack.
+      const double la = nodeBound(tree, nd.first, c, limit), lb = nodeBound(tree, nd.first + 1, c, limit);
       hit.nodes += 2;
       if (la <= lb) { // nearer child on top of the stack
         if (lb < limit) stack[sp++] = Entry{nd.first + 1, lb};
