@@ -301,26 +301,52 @@ TriangleSdf triangleSdf(const Frustum& f, const Vec3& v0, const Vec3& v1, const 
       frustumSdf(f, witness, &out.pointOnTool);
       return out;
     }
-    // Depth = the largest t for which the triangle meets the frustum shrunk by t.
-    double ub = std::min({-g0 / sk, 0.5 * f.len, std::max(f.r0, f.r1)});
+    // Depth = the largest t for which the triangle meets the frustum shrunk by t: the root of
+    // m(t) = minConeG of the frustum shrunk by t (it meets when m <= 0). Shrinking by t raises
+    // g by t sk at every point and only narrows the slab, so m rises with slope >= sk: from a
+    // point with m > 0 the root lies at or above t - m / sk, from one with m <= 0 at or below
+    // it. Steps to those bounds (or the secant between the bracket's ends, when further) find
+    // the root in two evaluations when the deepest point is away from the caps (m's slope is sk
+    // there) where bisection took ~45; a step that does not halve the bracket is followed by a
+    // bisection.
+    const double ub = std::min({-g0 / sk, 0.5 * f.len, std::max(f.r0, f.r1)});
     if (-ub >= cutoff) {
       out.value = -ub; // cannot beat the cutoff
       return out;
     }
-    auto meets = [&](double t, Vec3& w) {
+    auto shrunk = [&](double t, Vec3& w) {
       const ConeRegion c{f.c0, f.a, t, f.len - t, f.r0 - t * sk, k};
-      return minConeG(c, tri, normal, w) <= 0;
+      return minConeG(c, tri, normal, w);
     };
-    double lo = 0, hi = ub;
+    const double tol = 1e-13 * (1.0 + ub);
+    double lo = 0, mLo = g0, hi = ub;
     Vec3 wLo = witness, w;
-    if (meets(ub, w)) {
+    double mHi = shrunk(ub, w);
+    if (mHi <= 0) {
       lo = ub;
       wLo = w;
     } else {
-      for (int it = 0; it < 60 && hi - lo > 1e-13 * (1.0 + ub); ++it) {
-        const double mid = 0.5 * (lo + hi);
-        if (meets(mid, w)) { lo = mid; wLo = w; }
-        else hi = mid;
+      bool bisect = false;
+      for (int it = 0; it < 120; ++it) {
+        const double upper = std::min(hi, lo - mLo / sk);
+        const double width = upper - lo;
+        if (!(width > tol)) break;
+        double t = 0.5 * (lo + upper);
+        if (!bisect && std::isfinite(mHi)) {
+          t = std::max(hi - mHi / sk, lo + (hi - lo) * (-mLo / (mHi - mLo)));
+          t = std::min(t, upper);
+          if (!(t > lo && t < hi)) t = 0.5 * (lo + upper);
+        }
+        const double m = shrunk(t, w);
+        if (m <= 0) {
+          lo = t;
+          mLo = m;
+          wLo = w;
+        } else {
+          hi = t;
+          mHi = m;
+        }
+        bisect = !(std::min(hi, lo - mLo / sk) - lo <= 0.5 * width);
       }
     }
     out.value = -lo;
