@@ -657,6 +657,7 @@ namespace chords_sse2 {
 using Vd = double __attribute__((vector_size(16)));
 constexpr int kLanes = 2;
 [[gnu::always_inline]] inline Vd vsqrt(Vd x) { return _mm_sqrt_pd(x); }
+template <class M> [[gnu::always_inline]] inline bool vany(M m) { return _mm_movemask_pd(__m128d(m)) != 0; }
 #include "model/collision/dexel_chords.inc"
 } // namespace chords_sse2
 #pragma GCC push_options
@@ -665,6 +666,7 @@ namespace chords_avx2 {
 using Vd = double __attribute__((vector_size(32)));
 constexpr int kLanes = 4;
 [[gnu::always_inline]] inline Vd vsqrt(Vd x) { return _mm256_sqrt_pd(x); }
+template <class M> [[gnu::always_inline]] inline bool vany(M m) { return _mm256_movemask_pd(__m256d(m)) != 0; }
 #include "model/collision/dexel_chords.inc"
 } // namespace chords_avx2
 #pragma GCC pop_options
@@ -840,7 +842,7 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
   Iv ivs[kMaxBodySegments];
   // One chunk of a row: its candidate rays, their material's extent along the rays (+inf, -inf
   // for the others), and each active piece's chords (room for a vector past the last ray).
-  constexpr int kChunk = 64;
+  constexpr int kChunk = 128;
   struct Candidate {
     const DexelSegment* sg;
     uint32_t count;
@@ -848,6 +850,18 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
   };
   Candidate cand[kChunk];
   double kMlo[kChunk + kMaxLanes], kMhi[kChunk + kMaxLanes];
+  double kCplx[kChunk + kMaxLanes]; // 1: a ray the scalar way (two body elements, or no room)
+  // Per ray of the span kFirst..kLast: its body element and cutter chord (the vector path).
+  double rbL[kChunk + kMaxLanes], rbH[kChunk + kMaxLanes], rcL[kChunk + kMaxLanes], rcH[kChunk + kMaxLanes];
+  // The hits of the chunk's simple rays per portion, for the vector sums (SumSink), and the
+  // candidates that go the scalar way.
+  constexpr int kMaxEntries = 4 * kChunk;
+  struct HitList {
+    double u[kMaxEntries + kMaxLanes], tm[kMaxEntries + kMaxLanes], dz[kMaxEntries + kMaxLanes],
+        delta[kMaxEntries + kMaxLanes];
+  };
+  HitList hitList[2];
+  int xray[kChunk];
   double chLo[kMaxPieces][kChunk + kMaxLanes], chHi[kMaxPieces][kChunk + kMaxLanes];
   const DexelKernel kernel = s_dexelKernel.load(std::memory_order_relaxed);
   for (int d = 0; d < 3; ++d) {
@@ -901,6 +915,7 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
         int nr = 0;
         std::fill(kMlo, kMlo + n + kMaxLanes, kInf); // past n: the kernels' last vector reads it
         std::fill(kMhi, kMhi + n + kMaxLanes, -kInf);
+        std::fill(kCplx, kCplx + n + kMaxLanes, 0.0);
         for (int k = 0; k < n;) {
           const int i = c0 + k * stride;
           // The chunk's rays in this tile: up to the first multiple of stride in the next one.
@@ -941,11 +956,23 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
           if (q < nBody) bq[nbq++] = q;
           else cq[ncq++] = q;
         }
-        // The merge, with the family a constant so that the sinks' points need no switch.
+        // The merge, with the family a constant so that the sinks' points need no switch. A ray
+        // the scalar way: its body chords sorted and merged, then each segment against them.
         auto merge = [&](auto family) __attribute__((always_inline)) {
           constexpr int D = decltype(family)::value;
-          for (int c = 0; c < nr; ++c) {
-            const Candidate& cd = cand[c];
+          auto emit = [&](double u, double s0, double s1, double l, double h, bool holder) __attribute__((always_inline)) {
+            const double depth = h - l;
+            ++res.found;
+            if (holder) {
+              res.bodyHit = true;
+              res.bodyDepthMax = std::max(res.bodyDepthMax, depth);
+            } else {
+              res.cutterHit = true;
+              res.cutterDepthMax = std::max(res.cutterDepthMax, depth);
+            }
+            sink(D, u, v, 0.5 * (s0 + s1), 0.5 * (l + h), depth, holder);
+          };
+          auto scalarRay = [&](const Candidate& cd) __attribute__((always_inline)) {
             const int k = cd.k;
             int ni = 0;
             for (int b = 0; b < nbq; ++b) {
@@ -960,7 +987,7 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
             }
             Iv civ;
             for (int b = 0; b < ncq; ++b) civ = hull(civ, Iv{chLo[cq[b]][k], chHi[cq[b]][k]});
-            if (ni == 0 && civ.empty()) continue;
+            if (ni == 0 && civ.empty()) return;
             int nm = 0;
             for (int m = 0; m < ni; ++m) {
               // Stacked pieces meet at a shared end plane: chords that touch there to rounding
@@ -974,28 +1001,125 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
               const double s0 = sg[s].t0, s1 = sg[s].t1;
               if (s1 < dLo) continue;
               if (s0 > dHi) break;
-              auto emit = [&](double l, double h, bool holder) __attribute__((always_inline)) {
-                const double depth = h - l;
-                ++res.found;
-                if (holder) {
-                  res.bodyHit = true;
-                  res.bodyDepthMax = std::max(res.bodyDepthMax, depth);
-                } else {
-                  res.cutterHit = true;
-                  res.cutterDepthMax = std::max(res.cutterDepthMax, depth);
-                }
-                sink(D, u, v, 0.5 * (s0 + s1), 0.5 * (l + h), depth, holder);
-              };
               for (int m = 0; m < nm; ++m) {
                 const double l = std::max(s0, ivs[m].lo), h = std::min(s1, ivs[m].hi);
-                if (h > l) emit(l, h, true);
+                if (h > l) emit(u, s0, s1, l, h, true);
               }
               if (!civ.empty()) {
                 const double l = std::max(s0, civ.lo), h = std::min(s1, civ.hi);
-                if (h > l) emit(l, h, false);
+                if (h > l) emit(u, s0, s1, l, h, false);
               }
             }
+          };
+#if HC_DEXEL_SIMD
+          // Rays with at most one body element: that element and the cutter chord per ray in
+          // vectors (rayElements, bit for bit the scalar path's), then each segment against
+          // them; the force sums of those hits in vectors too. The other rays (cplx) the
+          // scalar way.
+          if (kernel != DexelKernel::Scalar && nbq <= 2) {
+            const double *bl[2], *bh[2], *cl[kMaxPieces], *chh[kMaxPieces];
+            for (int b = 0; b < nbq; ++b) bl[b] = chLo[bq[b]] + kFirst, bh[b] = chHi[bq[b]] + kFirst;
+            for (int b = 0; b < ncq; ++b) cl[b] = chLo[cq[b]] + kFirst, chh[b] = chHi[cq[b]] + kFirst;
+            const int span = kLast - kFirst + 1;
+            double* cplx = kCplx + kFirst;
+            if (kernel == DexelKernel::Avx2)
+              chords_avx2::rayElements(bl, bh, nbq, cl, chh, ncq, span, rbL, rbH, rcL, rcH, cplx);
+            else
+              chords_sse2::rayElements(bl, bh, nbq, cl, chh, ncq, span, rbL, rbH, rcL, rcH, cplx);
+            if constexpr (std::is_same_v<Sink, SumSink>) {
+              // The simple rays' hits, cut as the scalar path does, as two lists (body, cutter;
+              // a ray whose hits would not fit goes the scalar way), summed in vectors.
+              int nh[2] = {0, 0}, nx = 0;
+              double dMax[2] = {0, 0};
+              for (int c = 0; c < nr; ++c) {
+                const Candidate& cd = cand[c];
+                const int x = cd.k - kFirst;
+                if (cplx[x] != 0 || nh[0] + int(cd.count) > kMaxEntries || nh[1] + int(cd.count) > kMaxEntries) {
+                  xray[nx++] = c;
+                  continue;
+                }
+                const double bLo = rbL[x], bHi = rbH[x], cLo = rcL[x], cHi = rcH[x];
+                const bool body = bHi > bLo, cut = cHi > cLo;
+                if (!body && !cut) continue; // no hit on this ray
+                const double u = f.u0 + (c0 + cd.k * stride + 0.5) * m_h;
+                auto add = [&](int pt, double s0, double s1, double l, double h) __attribute__((always_inline)) {
+                  HitList& hl = hitList[pt];
+                  const int at = nh[pt]++;
+                  const double tm = 0.5 * (l + h);
+                  hl.u[at] = u;
+                  hl.tm[at] = tm;
+                  hl.dz[at] = h - l;
+                  hl.delta[at] = 0.5 * (s0 + s1) - tm;
+                  dMax[pt] = std::max(dMax[pt], h - l);
+                };
+                for (uint32_t s = 0; s < cd.count; ++s) {
+                  const double s0 = cd.sg[s].t0, s1 = cd.sg[s].t1;
+                  if (s1 < dLo) continue;
+                  if (s0 > dHi) break;
+                  if (body) {
+                    const double l = std::max(s0, bLo), h = std::min(s1, bHi);
+                    if (h > l) add(0, s0, s1, l, h);
+                  }
+                  if (cut) {
+                    const double l = std::max(s0, cLo), h = std::min(s1, cHi);
+                    if (h > l) add(1, s0, s1, l, h);
+                  }
+                }
+              }
+              SumSink::Portion* portions[2] = {&sink.holder, &sink.cutter};
+              for (int pt = 0; pt < 2; ++pt) {
+                if (nh[pt] == 0) continue;
+                HitList& hl = hitList[pt];
+                for (int e = nh[pt]; e < nh[pt] + kMaxLanes; ++e) hl.u[e] = hl.tm[e] = hl.dz[e] = hl.delta[e] = 0;
+                SumSink::Portion& po = *portions[pt];
+                double acc[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+                const double C[3] = {po.C.x(), po.C.y(), po.C.z()};
+                if (kernel == DexelKernel::Avx2)
+                  chords_avx2::accumulateHits<D>(hl.u, hl.tm, hl.dz, hl.delta, v, C, nh[pt], acc);
+                else
+                  chords_sse2::accumulateHits<D>(hl.u, hl.tm, hl.dz, hl.delta, v, C, nh[pt], acc);
+                po.W += acc[0];
+                po.P += Vec3(acc[1], acc[2], acc[3]);
+                po.S += acc[4];
+                po.R += Vec3(acc[5], acc[6], acc[7]);
+                po.depth += acc[8];
+                po.hits += size_t(acc[9]);
+                res.found += size_t(nh[pt]);
+                if (pt == 0) res.bodyHit = true, res.bodyDepthMax = std::max(res.bodyDepthMax, dMax[0]);
+                else res.cutterHit = true, res.cutterDepthMax = std::max(res.cutterDepthMax, dMax[1]);
+              }
+              for (int c = 0; c < nx; ++c) scalarRay(cand[xray[c]]);
+            } else {
+              for (int c = 0; c < nr; ++c) {
+                const Candidate& cd = cand[c];
+                const int x = cd.k - kFirst;
+                if (cplx[x] != 0) {
+                  scalarRay(cd);
+                  continue;
+                }
+                const double bLo = rbL[x], bHi = rbH[x], cLo = rcL[x], cHi = rcH[x];
+                const bool body = bHi > bLo, cut = cLo <= cHi;
+                if (!body && !cut) continue;
+                const double u = f.u0 + (c0 + cd.k * stride + 0.5) * m_h;
+                for (uint32_t s = 0; s < cd.count; ++s) {
+                  const double s0 = cd.sg[s].t0, s1 = cd.sg[s].t1;
+                  if (s1 < dLo) continue;
+                  if (s0 > dHi) break;
+                  if (body) {
+                    const double l = std::max(s0, bLo), h = std::min(s1, bHi);
+                    if (h > l) emit(u, s0, s1, l, h, true);
+                  }
+                  if (cut) {
+                    const double l = std::max(s0, cLo), h = std::min(s1, cHi);
+                    if (h > l) emit(u, s0, s1, l, h, false);
+                  }
+                }
+              }
+            }
+            return;
           }
+#endif
+          for (int c = 0; c < nr; ++c) scalarRay(cand[c]);
         };
         switch (d) {
         case 0: merge(std::integral_constant<int, 0>{}); break;

@@ -264,7 +264,7 @@ TEST(DexelBrute, SumsEqualTheSumOfTheListedHits) {
 }
 
 // The row kernels (scalar, SSE2, AVX2, as far as the CPU runs them) give the same hits bit for
-// bit and the same sums, at stride 1 and 2, on random postures of every cutter kind, including
+// bit and the same force sums to rounding, at stride 1 and 2, on random postures of every cutter kind, including
 // deep ones (the holder buried, axes near horizontal); the deep ones also against brute force.
 TEST(DexelBrute, RowKernelsAgreeBitForBitAndDeepPosturesMatchBruteForce) {
   const DexelVolume vol = holedBlock(0.5);
@@ -317,12 +317,18 @@ TEST(DexelBrute, RowKernelsAgreeBitForBitAndDeepPosturesMatchBruteForce) {
                         a.family == b.family)
                 << spec << " posture " << p << " stride " << stride << " " << name << " hit " << q;
           }
+          // The vector kernels add the hits' terms in another order (per lane, then the lanes):
+          // the same sums to rounding, as the list against the sums below.
           for (int portion = 0; portion < 2; ++portion) {
-            EXPECT_EQ(sums[k].hits[portion], sums[0].hits[portion]) << name;
-            EXPECT_EQ(sums[k].depth[portion], sums[0].depth[portion]) << name;
-            EXPECT_EQ(sums[k].force[portion], sums[0].force[portion]) << name;
-            EXPECT_EQ(sums[k].moment[portion], sums[0].moment[portion]) << name;
+            const DexelForceSums &a = sums[0], &b = sums[k];
+            EXPECT_EQ(b.hits[portion], a.hits[portion]) << name;
+            EXPECT_NEAR(b.depth[portion], a.depth[portion], 1e-12 * (1 + a.depth[portion])) << name;
+            EXPECT_LT((b.force[portion] - a.force[portion]).norm(), 1e-9 * (1 + a.force[portion].norm())) << name;
+            EXPECT_LT((b.moment[portion] - a.moment[portion]).norm(), 1e-9 * (1 + a.moment[portion].norm())) << name;
           }
+          EXPECT_EQ(sums[k].query.found, sums[0].query.found) << name;
+          EXPECT_EQ(sums[k].query.bodyDepthMax, sums[0].query.bodyDepthMax) << name;
+          EXPECT_EQ(sums[k].query.cutterDepthMax, sums[0].query.cutterDepthMax) << name;
           EXPECT_EQ(sums[k].query.raysVisited, sums[0].query.raysVisited) << name;
           ++compared;
         }
@@ -361,6 +367,53 @@ TEST(DexelBrute, RowKernelsAgreeBitForBitAndDeepPosturesMatchBruteForce) {
   }
   EXPECT_EQ(compared, 4u * 4u * 2u * (kernels.size() - 1));
   EXPECT_GT(deepHits, 8000u); // the deep postures do bury the tool
+}
+
+// Rays of many segments (a comb: every ray of a box loses 30 short intervals) overflow the
+// vector path's per-chunk hit lists, so whole rays go the scalar way: still the same hits bit for
+// bit and the same sums to rounding as the scalar kernel, and the hits match brute force.
+TEST(DexelBrute, RowKernelsAgreeOnRaysOfManySegments) {
+  DexelVolume vol = DexelVolume::box(Box3{Vec3(-12, -12, -14), Vec3(12, 12, 0)}, {0.5, true});
+  for (int d = 0; d < 3; ++d)
+    for (int j = 0; j < vol.nv(d); ++j)
+      for (int i = 0; i < vol.nu(d); ++i)
+        for (int q = 0; q < 30; ++q) {
+          const double t = -13 + 0.8 * q + 0.05 * std::sin(0.3 * i + 0.7 * j);
+          vol.subtract(d, i, j, t, t + 0.3);
+        }
+  size_t n = 0;
+  vol.segments(2, 10, 10, n);
+  ASSERT_GE(n, 17u); // the z rays span 14 mm: 18 holes inside
+  // A wide holder (40 mm) across the comb, its middle at (0.5, -0.3, -7): dozens of rays per row
+  // with a dozen hits each.
+  const Tool tool = parseToolSpec("ball:d=6,flute=12,shank=10,holder=40x12,clearance=0.2");
+  const Vec3 axis = Vec3(0.8, 0.3, 0.5).normalized(), ref = Vec3(0.5, -0.3, -7) - 25 * axis;
+  const DexelKernel best = dexelKernel();
+  ASSERT_TRUE(setDexelKernel(DexelKernel::Scalar));
+  std::vector<DexelHit> want(400000), got(400000);
+  const DexelQueryResult rw = vol.interference(tool, ref, axis, want.data(), want.size());
+  const DexelForceSums sw = vol.interferenceSums(tool, ref, axis);
+  ASSERT_TRUE(setDexelKernel(best));
+  ASSERT_FALSE(rw.truncated);
+  EXPECT_GT(rw.found, 5000u);
+  const DexelQueryResult rg = vol.interference(tool, ref, axis, got.data(), got.size());
+  ASSERT_EQ(rg.count, rw.count);
+  for (size_t k = 0; k < rw.count; ++k)
+    ASSERT_TRUE(got[k].centre == want[k].centre && got[k].mid == want[k].mid && got[k].depth == want[k].depth &&
+                got[k].holder == want[k].holder && got[k].family == want[k].family)
+        << "hit " << k;
+  const DexelForceSums sg = vol.interferenceSums(tool, ref, axis);
+  EXPECT_EQ(sg.query.found, sw.query.found);
+  for (int portion = 0; portion < 2; ++portion) {
+    EXPECT_EQ(sg.hits[portion], sw.hits[portion]);
+    EXPECT_LT((sg.force[portion] - sw.force[portion]).norm(), 1e-9 * (1 + sw.force[portion].norm()));
+    EXPECT_LT((sg.moment[portion] - sw.moment[portion]).norm(), 1e-9 * (1 + sw.moment[portion].norm()));
+  }
+  // And the hits are the brute force's.
+  const HitMap brute = bruteInterference(vol, tool, ref, axis);
+  size_t nb = 0;
+  for (const auto& [key, list] : brute) nb += list.size();
+  EXPECT_EQ(rg.found, nb);
 }
 
 // ==================================================================== sweeps
