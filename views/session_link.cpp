@@ -1,4 +1,5 @@
 #include "views/session_link.h"
+#include "haptics/modes/operator_eyes.h"
 #include "haptics/scene_worker.h"
 #include "haptics/sim_operator.h"
 #include "haptics/sim_pen_device.h"
@@ -10,43 +11,12 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <random>
+#include <mutex>
 #include <thread>
 
 namespace hc::views {
 
 namespace {
-
-struct Flat {
-  std::vector<Vec3> cl, normal;
-};
-
-Flat flatten(const ClPath& path) {
-  Flat f;
-  for (const auto& pass : path.passes)
-    for (const ClPoint& c : pass) {
-      f.cl.push_back(c.cl);
-      f.normal.push_back(c.normal.norm() > 0 ? Vec3(c.normal.normalized()) : Vec3::UnitZ());
-    }
-  return f;
-}
-
-Flat flatten(const ToolPath& tp) {
-  Flat f;
-  for (const Posture& p : tp.postures) {
-    f.cl.push_back(p.position);
-    f.normal.push_back(p.axis.normalized());
-  }
-  return f;
-}
-
-// Rotates a about a random perpendicular by deg.
-Vec3 perturb(const Vec3& a, double deg, std::mt19937_64& rng) {
-  std::uniform_real_distribution<double> u(0, 1);
-  Vec3 k = a.unitOrthogonal();
-  k = Eigen::AngleAxisd(2 * kPi * u(rng), a) * k;
-  return (Eigen::AngleAxisd(deg2rad(deg), k) * a).normalized();
-}
 
 ServoCommand userCommand(int32_t code) {
   ServoCommand c;
@@ -139,33 +109,33 @@ void planSession(SessionPlan& plan, const std::function<bool()>& cancelled, cons
 
 // ---- the simulated operator's hand thread ----
 
-// Pen and hand in real time, and the hand's eyes: the logic of haptics/modes' session runner
-// (runSession), driven by the mode status instead of a stepped loop.
+// Pen and hand in real time, and the hand's eyes (haptics/modes/operator_eyes.h, the same
+// OperatorEyes the session runner steps), driven by the mode status on this thread.
 class SessionLink::Hand {
 public:
   Hand(const SessionPlan& plan, const DeviceSpec& spec, ModeController& ctrl, ServoLoop*& loop)
-      : m_plan(plan), m_ctrl(ctrl), m_loop(loop), m_rng(plan.seed * 0x9E3779B97F4A7C15ull + 17) {
-    m_flat = plan.mode == Mode::Verify ? flatten(plan.test) : flatten(plan.path);
-    OperatorParams hp;
-    hp.seed = plan.seed;
-    hp.freezeLag_mm = 1e9; // the eyes decide when to turn the pen
-    if (plan.mode != Mode::Manual) hp.pressForce_N = 0;
-    m_reaction = hp.reactionDelay_s;
-    m_params = hp;
-    m_op = std::make_shared<SimOperator>(hp);
+      : m_ctrl(ctrl), m_loop(loop) {
+    m_op = std::make_shared<SimOperator>(OperatorEyes::armFor(plan.mode, OperatorParams{}, plan.seed));
     m_pen = std::make_shared<SimPenDevice>(spec);
     m_pen->setOperator(m_op);
     m_pen->setClock(SimPenDevice::Clock::RealTime);
     m_pen->open();
     m_link = std::make_shared<LinkedPen>(spec);
-    const Vec3 startAxis = plan.mode == Mode::Verify ? Vec3(m_flat.normal[0]) : Vec3::UnitZ();
-    m_op->setPreferredAxis(startAxis);
-    Vec3 start = m_flat.cl.empty() ? Vec3::Zero() : m_flat.cl[0];
-    if (plan.mode == Mode::Manual && !m_flat.normal.empty()) start += 0.5 * m_flat.normal[0];
-    m_start = start;
-    m_startAxis = startAxis;
-    m_pen->placeAt(start, startAxis);
-    if (plan.mode == Mode::Manual) m_op->setPath(m_flat.cl, plan.speed_mm_s, 0.0);
+    EyesParams ep;
+    ep.mode = plan.mode;
+    ep.seed = plan.seed;
+    ep.leadSpeed_mm_s = plan.speed_mm_s; // one speed in the panel: leading, tracing, going back
+    ep.traceSpeed_mm_s = plan.speed_mm_s;
+    // The live hand presses down (-z): the strategy's first and last CL points often lie beside
+    // the part (horizontal normals), where a press along the normal finds no contact.
+    ep.pressAlongNormal = false;
+    ep.goBack = false; // the live hand traces the route once; the user watches and stops
+    OrientParams o = plan.orient;
+    o.threads = 1; // the hand's look must not take the machine from the servo and the GUI
+    m_eyes = std::make_unique<OperatorEyes>(
+        ep, plan.mode == Mode::Verify ? OperatorRoute::of(plan.test) : OperatorRoute::of(plan.path), plan.ghosts,
+        plan.ghostValid, plan.scene, plan.tool, o, m_op, [this](const ServoCommand& c) { post(c); });
+    m_eyes->place(*m_pen);
     // The first reading, so the servo loop's first tick sees the pen where it is.
     DeviceState s;
     m_pen->read(s);
@@ -174,8 +144,8 @@ public:
   ~Hand() { stop(); }
 
   std::shared_ptr<LinkedPen> device() const { return m_link; }
-  const Vec3& start() const { return m_start; }
-  const Vec3& startAxis() const { return m_startAxis; }
+  Vec3 start() const { return m_eyes->startPosition(); }
+  Vec3 startAxis() const { return m_eyes->startAxis(); }
 
   void startThread() {
     m_thread = std::thread([this] { run(); });
@@ -187,13 +157,19 @@ public:
   bool finished() const { return m_finished.load(); }
   // The mode status as the hand's eyes last read it (one reader: the GUI thread).
   TripleBuffer<ModeStatus>& status() { return m_status; }
-  uint64_t oracleCalls() const { return m_oracleCalls.load(); }
+  // A posture the GUI thread drained from the servo loop: the eyes see it on their next look
+  // (the recorded trace on the screen).
+  void seen(const Posture& p) {
+    std::lock_guard<std::mutex> lock(m_seenMutex);
+    m_seen.push_back(p);
+  }
 
 private:
   void run() {
     using Clock = std::chrono::steady_clock;
     auto next = Clock::now();
     DeviceState s;
+    std::vector<Posture> seen;
     while (!m_stop.load(std::memory_order_relaxed)) {
       next += std::chrono::microseconds(1000);
       const auto now = Clock::now();
@@ -203,10 +179,16 @@ private:
       m_pen->writeForce(f.force, f.torque);
       m_pen->read(s);
       m_link->m_state.write(s);
+      {
+        std::lock_guard<std::mutex> lock(m_seenMutex);
+        seen.swap(m_seen);
+      }
+      for (const Posture& p : seen) m_eyes->record(p);
+      seen.clear();
       const ModeStatus& ms = m_ctrl.status();
       m_status.write(ms);
-      if (ms.finished) m_finished = true;
-      look(ms, s);
+      m_eyes->look(m_pen->time(), ms, s.position, s.axis());
+      if (ms.finished || m_eyes->finished()) m_finished = true;
     }
   }
 
@@ -214,121 +196,17 @@ private:
     if (m_loop) m_loop->post(c);
   }
 
-  bool ask(const ModeStatus& ms, const Vec3& toolPos, const Vec3& axis, Vec3& out) {
-    ++m_oracleCalls;
-    if (m_plan.mode == Mode::Snap) {
-      out = ms.ghostAxis;
-      return ms.ghostValid;
-    }
-    const Vec3 near = m_plan.mode == Mode::Verify && ms.targetAxisValid ? ms.targetAxis : axis;
-    OrientParams o = m_plan.orient;
-    o.progress = nullptr;
-    o.cancelled = nullptr;
-    o.threads = 1;
-    const AxisQuery q = bestFreeAxis(m_plan.scene, m_plan.tool, toolPos, near, o);
-    ServoCommand c = userCommand(kModeSetGhost);
-    for (int k = 0; k < 3; ++k) {
-      c.values[k] = toolPos[k];
-      c.values[3 + k] = q.axis[k];
-    }
-    c.values[6] = q.found ? 1 : 0;
-    post(c);
-    out = q.axis;
-    return q.found;
-  }
-
-  // The eyes: one look per hand tick (see haptics/modes/session_runner.cpp for the model).
-  void look(const ModeStatus& ms, const DeviceState& s) {
-    const double t = m_pen->time();
-    const Vec3 penAxis = s.axis();
-    const bool manual = m_plan.mode == Mode::Manual, verify = m_plan.mode == Mode::Verify;
-    const size_t n = m_flat.cl.size();
-    if (!manual && ms.index != m_lastIndex && ms.index >= 0) {
-      // Follow the lead to a new point (anticipated: no reaction delay).
-      m_lastIndex = ms.index;
-      m_op->setPath({m_op->intended(), ms.target}, m_plan.speed_mm_s, t - m_reaction);
-      if (verify && ms.targetAxisValid) m_op->setPreferredAxis(ms.targetAxis);
-      m_blockedSince = -1;
-      m_answerAt = -1;
-    }
-    if (ms.paused) return;
-    if (m_suspendedUntilFree && !ms.colliding) m_suspendedUntilFree = false;
-    const bool blocked = manual ? (ms.frozen && !m_suspendedUntilFree) : (ms.colliding || ms.frozen);
-    auto goOn = [&] {
-      const size_t from = size_t(std::clamp(ms.index + 1, 0, int32_t(n) - 1));
-      std::vector<Vec3> rest{m_op->intended()};
-      rest.insert(rest.end(), m_flat.cl.begin() + long(from), m_flat.cl.end());
-      m_op->setPath(std::move(rest), m_plan.speed_mm_s, t);
-      m_handPaused = false;
-    };
-    if (blocked) {
-      m_freeSince = -1;
-      if (m_blockedSince < 0) {
-        m_blockedSince = t;
-        m_attempts = 0;
-        m_nextLook = t + m_reaction;
-        m_answerAt = -1;
-      }
-      if (m_answerAt < 0 && t >= m_nextLook) {
-        Vec3 g;
-        if (ask(ms, s.position, penAxis, g)) {
-          m_answer = perturb(g, m_oracleErrorDeg * std::pow(0.5, m_attempts), m_rng);
-          ++m_attempts;
-          m_answerAt = t + m_params.oracleDelay_s;
-        } else {
-          m_answer = perturb(penAxis, std::uniform_real_distribution<double>(0, m_params.exploreConeDeg)(m_rng), m_rng);
-          m_answerAt = t + m_reaction;
-        }
-      }
-      if (m_answerAt >= 0 && t >= m_answerAt) {
-        m_op->setPreferredAxis(m_answer);
-        m_nextLook = t + deg2rad(modes::angleDeg(penAxis, m_answer)) / deg2rad(m_params.turnRate_deg_s) + m_reaction + 0.1;
-        m_answerAt = -1;
-      }
-      if (t - m_blockedSince > m_giveUp_s) {
-        // Snap/verify: skip the point. Manual: take the pen away and go on along the route.
-        if (manual) {
-          ServoCommand c;
-          c.kind = ServoCommand::Kind::Release;
-          post(c);
-          if (m_handPaused) goOn();
-          m_suspendedUntilFree = true;
-        } else {
-          post(userCommand(kModeSkip));
-        }
-        m_blockedSince = -1;
-      }
-    } else {
-      m_blockedSince = -1;
-      m_answerAt = -1;
-      if (m_freeSince < 0) m_freeSince = t;
-      if (manual && m_handPaused && t - m_freeSince >= m_reaction) goOn();
-      if (!verify) m_op->setPreferredAxis(penAxis); // the hand keeps the axis it has
-    }
-    if (manual && !m_handPaused && t > m_op->pathEndTime() + m_reaction + 0.5) m_finished = true;
-  }
-
-  const SessionPlan& m_plan;
   ModeController& m_ctrl;
   ServoLoop*& m_loop;
-  Flat m_flat;
-  OperatorParams m_params;
   std::shared_ptr<SimOperator> m_op;
   std::shared_ptr<SimPenDevice> m_pen;
   std::shared_ptr<LinkedPen> m_link;
+  std::unique_ptr<OperatorEyes> m_eyes;
   TripleBuffer<ModeStatus> m_status;
+  std::mutex m_seenMutex;
+  std::vector<Posture> m_seen;
   std::thread m_thread;
   std::atomic<bool> m_stop{false}, m_finished{false};
-  std::atomic<uint64_t> m_oracleCalls{0};
-  Vec3 m_start = Vec3::Zero(), m_startAxis = Vec3::UnitZ();
-  // eyes
-  std::mt19937_64 m_rng;
-  double m_reaction = 0.2, m_giveUp_s = 6, m_oracleErrorDeg = 1.5;
-  double m_blockedSince = -1, m_nextLook = 0, m_answerAt = -1, m_freeSince = 0;
-  int m_attempts = 0;
-  Vec3 m_answer = Vec3::UnitZ();
-  int32_t m_lastIndex = -2;
-  bool m_handPaused = false, m_suspendedUntilFree = false;
 };
 
 // ---- GUI thread ----
@@ -363,13 +241,13 @@ bool SessionLink::launch(SessionPlan plan, std::string* why) {
   const double r = m_plan.tool.radius();
   // The mode controller (haptics/modes).
   switch (m_plan.mode) {
-  case Mode::Manual: m_controller = std::make_unique<ManualController>(r, ManualParams{}, flatten(m_plan.path).cl); break;
+  case Mode::Manual: m_controller = std::make_unique<ManualController>(r, ManualParams{}, OperatorRoute::of(m_plan.path).cl); break;
   case Mode::Snap: m_controller = std::make_unique<SnapController>(m_plan.path, SnapParams{}, m_plan.ghosts, m_plan.ghostValid); break;
   case Mode::Verify: m_controller = std::make_unique<VerifyController>(m_plan.test, m_plan.testCollides, VerifyParams{}); break;
   default: return fail("the live session runs manual, snap or verify");
   }
   // The device workspace, mapped onto the part: centred on it and large enough to hold it.
-  const Flat flat = m_plan.mode == Mode::Verify ? flatten(m_plan.test) : flatten(m_plan.path);
+  const OperatorRoute flat = m_plan.mode == Mode::Verify ? OperatorRoute::of(m_plan.test) : OperatorRoute::of(m_plan.path);
   DeviceSpec spec = touchClassSpec();
   Box3 box = m_plan.scene.part->bounds();
   for (const Vec3& p : flat.cl) box.extend(p);
@@ -487,6 +365,7 @@ size_t SessionLink::update(ViewScene& scene, const std::function<void(const Post
   const PartModel& part = *m_plan.scene.part;
   while (m_loop->popPosture(p)) {
     m_recorded.push_back(p);
+    if (m_hand) m_hand->seen(p);
     scene.postures.push_back(p);
     if (onPosture) onPosture(p);
     if (scene.machined.size() == part.mesh().triangles.size()) {

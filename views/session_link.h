@@ -16,10 +16,12 @@
 //                outside the servo loop: they run on their own "hand" thread in real time
 //                (SimPenDevice, steady clock) and reach the servo loop through a link device
 //                (two lock-free triple buffers: pen state in, force out), as a USB pen would.
-//                The hand's eyes (the logic of haptics/modes' session runner: follow the lead
-//                to the current snap point / test posture, look at the ghost tool when the
-//                tool turns red, skip a point held red too long) run on that thread too, so
-//                the operator is only ever touched by one thread;
+//                The hand's eyes (haptics/modes/operator_eyes.h, the same OperatorEyes as
+//                the session runner's: follow the lead to the current snap point / test
+//                posture, look at the ghost tool when the tool turns red, skip a point held red
+//                too long; manual: trace the route once, pressing down) run on that thread
+//                too, so the operator is only ever touched by one thread; the recorded
+//                postures reach them from the GUI thread (update);
 //   "mouse":     the stylus device, posed by clicks in the viewport (setStylus).
 //
 // Threads: GUI-thread API. The servo thread only runs ServoLoop with the mode controller and

@@ -1,5 +1,6 @@
 #include "haptics/modes/session_runner.h"
 #include "haptics/modes/auto_mode.h"
+#include "haptics/modes/operator_eyes.h"
 #include "haptics/servo_loop.h"
 #include "haptics/sim_pen_device.h"
 #include "model/core/error.h"
@@ -7,64 +8,13 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
-#include <random>
 
 namespace hc {
 
 namespace {
 
-struct Flat {
-  std::vector<Vec3> cl;
-  std::vector<Vec3> normal;
-  std::vector<int32_t> pass;
-};
-
-Flat flatten(const ClPath& path) {
-  Flat f;
-  for (size_t p = 0; p < path.passes.size(); ++p)
-    for (const ClPoint& c : path.passes[p]) {
-      f.cl.push_back(c.cl);
-      f.normal.push_back(c.normal);
-      f.pass.push_back(int32_t(p));
-    }
-  return f;
-}
-
-Flat flatten(const ToolPath& tp) {
-  Flat f;
-  size_t ps = 0;
-  int32_t pass = -1;
-  for (size_t i = 0; i < tp.postures.size(); ++i) {
-    while (ps < tp.passStarts.size() && tp.passStarts[ps] <= i) {
-      ++ps;
-      ++pass;
-    }
-    f.cl.push_back(tp.postures[i].position);
-    f.normal.push_back(tp.postures[i].axis);
-    f.pass.push_back(std::max(pass, int32_t(0)));
-  }
-  return f;
-}
-
 void checkFinite(const Vec3& v, const char* what) {
   if (!v.allFinite()) throw InputError("session", std::string("non-finite value in the ") + what);
-}
-
-// Rotates a about a random perpendicular by deg.
-Vec3 perturb(const Vec3& a, double deg, std::mt19937_64& rng) {
-  std::uniform_real_distribution<double> u(0, 1);
-  Vec3 k = a.unitOrthogonal();
-  k = Eigen::AngleAxisd(2 * kPi * u(rng), a) * k;
-  return (Eigen::AngleAxisd(deg2rad(deg), k) * a).normalized();
-}
-
-double medianStep(const Flat& f) {
-  std::vector<double> d;
-  for (size_t i = 1; i < f.cl.size(); ++i)
-    if (f.pass[i] == f.pass[i - 1]) d.push_back((f.cl[i] - f.cl[i - 1]).norm());
-  if (d.empty()) return 1.0;
-  std::nth_element(d.begin(), d.begin() + long(d.size() / 2), d.end());
-  return d[d.size() / 2];
 }
 
 } // namespace
@@ -105,7 +55,7 @@ SessionResult runSession(const SessionSetup& s) {
     if (p.axis.norm() < 1e-9) throw InputError("session", "zero axis in the test path");
   }
 
-  const Flat flat = verify ? flatten(s.testPath) : flatten(s.path);
+  const OperatorRoute flat = verify ? OperatorRoute::of(s.testPath) : OperatorRoute::of(s.path);
   const size_t n = flat.cl.size();
   const double r = s.tool.radius();
   OrientParams orient = s.orient;
@@ -162,19 +112,10 @@ SessionResult runSession(const SessionSetup& s) {
     spec.workspace_mm = spec.workspace_mm.cwiseMax(b.size() + Vec3::Constant(20));
   }
   auto pen = std::make_shared<SimPenDevice>(spec);
-  OperatorParams hp = s.hand;
-  hp.seed = s.seed;
-  hp.freezeLag_mm = 1e9; // the eyes below decide when to turn the pen
-  if (s.mode != Mode::Manual) hp.pressForce_N = 0;
-  auto op = std::make_shared<SimOperator>(hp);
+  auto op = std::make_shared<SimOperator>(OperatorEyes::armFor(s.mode, s.hand, s.seed));
   pen->setOperator(op);
   pen->setClock(SimPenDevice::Clock::Stepped, s.dt_s);
   pen->open();
-  const Vec3 startAxis = verify ? s.testPath.postures[0].axis.normalized() : Vec3::UnitZ();
-  op->setPreferredAxis(startAxis);
-  Vec3 start = flat.cl[0];
-  if (s.mode == Mode::Manual) start += 0.5 * flat.normal[0].normalized();
-  pen->placeAt(start, startAxis);
 
   ServoConfig cfg;
   cfg.rate_hz = 1.0 / s.dt_s;
@@ -207,103 +148,38 @@ SessionResult runSession(const SessionSetup& s) {
     cs.generation = generation;
     collision.publish();
   };
-  refresh(start, startAxis);
 
-  // Manual: the hand traces the route (CL points in order).
-  if (s.mode == Mode::Manual) op->setPath(flat.cl, s.traceSpeed_mm_s, 0.0);
+  // ---- the operator's eyes (operator_eyes.h); auto has no hand
+  std::unique_ptr<OperatorEyes> eyes;
+  if (s.mode != Mode::Auto) {
+    EyesParams ep;
+    ep.mode = s.mode;
+    ep.seed = s.seed;
+    ep.leadSpeed_mm_s = s.leadSpeed_mm_s;
+    ep.traceSpeed_mm_s = s.traceSpeed_mm_s;
+    ep.oracleErrorDeg = s.oracleErrorDeg;
+    ep.giveUp_s = s.giveUp_s;
+    ep.pauseWhenFrozen = s.pauseWhenFrozen;
+    ep.doneTol_mm = s.doneTol_mm;
+    eyes = std::make_unique<OperatorEyes>(ep, flat, verify ? std::vector<Vec3>{} : ghost,
+                                          verify ? std::vector<uint8_t>{} : ghostValid, s.scene, s.tool, orient, op,
+                                          [&servo](const ServoCommand& c) { servo.post(c); });
+    eyes->place(*pen);
+    refresh(eyes->startPosition(), eyes->startAxis());
+  } else {
+    op->setPreferredAxis(Vec3::UnitZ());
+    pen->placeAt(flat.cl[0], Vec3::UnitZ());
+    refresh(flat.cl[0], Vec3::UnitZ());
+  }
 
-  // "Done", one rule for manual and snap: a CL point is done once a record that is free by the
-  // exact query has it as its nearest CL point and lies within doneTol of it. The operator's eyes
-  // see the same (the recorded trace on the screen) and the statistics count it.
-  const double doneTol = s.doneTol_mm > 0 ? s.doneTol_mm : medianStep(flat);
-  std::vector<uint8_t> done(n, 0), givenUp(n, 0), returnsTo(n, 0);
-  size_t doneCount = 0;
-  int32_t open = 0;     // the first CL point neither done nor given up (never decreases)
-  int32_t furthest = 0; // the furthest CL point the tool has reached (manual)
-  SceneResult exact;
-  auto nearestCl = [&](const Vec3& q, int32_t hint, int32_t window) -> int32_t {
-    int32_t lo = 0, hi = int32_t(n);
-    if (hint >= 0) {
-      lo = std::max(0, hint - window);
-      hi = std::min(int32_t(n), hint + window + 1);
-    }
-    int32_t best = -1;
-    double bd = kInf;
-    for (int32_t k = lo; k < hi; ++k) {
-      const double d = (flat.cl[size_t(k)] - q).squaredNorm();
-      if (d < bd) {
-        bd = d;
-        best = k;
-      }
-    }
-    return best;
-  };
   auto absorb = [&](const Posture& q) {
     result.postures.push_back(q);
     if (s.onPosture) s.onPosture(q);
-    if ((s.mode != Mode::Manual && s.mode != Mode::Snap) || q.clIndex < 0) return;
-    const int32_t k = nearestCl(q.position, q.clIndex, 8);
-    if (k < 0 || done[size_t(k)] || (flat.cl[size_t(k)] - q.position).norm() > doneTol) return;
-    queryScene(s.scene, s.tool, q.position, q.axis.normalized(), yesNo, exact);
-    if (exact.collides) return;
-    done[size_t(k)] = 1;
-    ++doneCount;
-  };
-
-  // ---- the operator's eyes
-  std::mt19937_64 rng(s.seed * 0x9E3779B97F4A7C15ull + 17);
-  double blockedSince = -1, nextLook = 0, answerAt = -1;
-  int attempts = 0;
-  Vec3 answer = Vec3::UnitZ(), blockAxis = Vec3::UnitZ();
-  int32_t lastIndex = -2;
-  bool handPaused = false;
-  bool suspendedUntilFree = false;
-  bool returning = false;
-  int32_t returnTo = -1;
-  double freeSince = 0;
-  const double reaction = hp.reactionDelay_s;
-  // The oracle (the ghost tool), the same for both hand modes: on the first two looks the batch
-  // solver's axis at the CL point nearest the held pose (snap: the current snap point), then, or
-  // where the batch found none, the solver's best free axis at the held pose near the pen's axis
-  // (verify: near the asked axis), which the GUI would show as the ghost at that pose.
-  auto ask = [&](const ModeStatus& ms, const Vec3& toolPos, const Vec3& axis, int32_t clIndex, Vec3& out) -> bool {
-    ++st.oracleCalls;
-    if (!verify && attempts < 2 && clIndex >= 0 && ghostValid[size_t(clIndex)]) {
-      out = ghost[size_t(clIndex)];
-      return true;
-    }
-    const Vec3 near = verify && ms.targetAxisValid ? ms.targetAxis : axis;
-    const AxisQuery q = bestFreeAxis(s.scene, s.tool, toolPos, near, orient);
-    ServoCommand c;
-    c.kind = ServoCommand::Kind::User;
-    c.code = kModeSetGhost;
-    for (int k = 0; k < 3; ++k) {
-      c.values[k] = toolPos[k];
-      c.values[3 + k] = q.axis[k];
-    }
-    c.values[6] = q.found ? 1 : 0;
-    servo.post(c);
-    out = q.axis;
-    return q.found;
-  };
-  auto post = [&](ServoCommand::Kind kind, int32_t code) {
-    ServoCommand c;
-    c.kind = kind;
-    c.code = code;
-    servo.post(c);
-  };
-  double t = 0;
-  // Manual: trace the route on from CL point `from` (the target starts after the reaction delay).
-  auto traceFrom = [&](int32_t from) {
-    std::vector<Vec3> rest{op->intended()};
-    rest.insert(rest.end(), flat.cl.begin() + long(std::clamp(from, 0, int32_t(n) - 1)), flat.cl.end());
-    op->setPath(std::move(rest), s.traceSpeed_mm_s, t);
-  };
-  auto giveUp = [&](int32_t k) {
-    if (k >= 0 && k < int32_t(n)) givenUp[size_t(k)] = 1;
+    if (eyes) eyes->record(q);
   };
 
   const size_t maxTicks = size_t(std::ceil(s.seconds / s.dt_s));
+  double t = 0;
   Posture p;
   bool finished = false;
   size_t tick = 0;
@@ -321,148 +197,21 @@ SessionResult runSession(const SessionSetup& s) {
       break;
     }
     if (s.cancelled && (tick & 255) == 0 && s.cancelled()) break;
+    if (!eyes) continue;
     const ServoSnapshot& snap = servo.snapshot();
-    const Vec3 penAxis = snap.device.axis();
-
-    // Follow the lead to a new point (snap, verify): anticipated, so no reaction delay.
-    if (s.mode == Mode::Snap || s.mode == Mode::Verify) {
-      if (ms.index != lastIndex && ms.index >= 0) {
-        lastIndex = ms.index;
-        op->setPath({op->intended(), ms.target}, s.leadSpeed_mm_s, t - reaction);
-        if (verify && ms.targetAxisValid) op->setPreferredAxis(ms.targetAxis);
-        blockedSince = -1;
-        answerAt = -1;
-      }
-    }
-
-    int32_t handIndex = -1;
-    if (s.mode == Mode::Manual) {
-      // Every CL point done or given up: the session is over (the same rule as snap's end).
-      while (open < int32_t(n) && (done[size_t(open)] || givenUp[size_t(open)])) ++open;
-      if (open >= int32_t(n)) {
-        finished = true;
-        break;
-      }
-      handIndex = nearestCl(snap.toolPosition, furthest, int32_t(n));
-      // The hand presses the pen into the surface (along the inward normal where it is), so the
-      // press does not push it sideways on a slope.
-      op->setPressDirection(-flat.normal[size_t(handIndex)]);
-      if (!returning) furthest = std::max(furthest, handIndex);
-      if (returning) {
-        // Paused, the hand carries the pen back along the route; once there it resumes and traces
-        // on from the open point.
-        if (t >= op->pathEndTime() + reaction) {
-          post(ServoCommand::Kind::User, kModeResume);
-          returning = false;
-          suspendedUntilFree = false;
-          traceFrom(returnTo);
-          freeSince = -1;
-          furthest = returnTo;
-        }
-        continue;
-      }
-    }
-
-    if (suspendedUntilFree && !ms.colliding) suspendedUntilFree = false;
-    // Manual: blocked while frozen, and while the pen, taken away from a hopeless point, is still
-    // red (the hand goes on and keeps turning it).
-    const bool blocked =
-        s.mode == Mode::Manual ? (ms.frozen || (suspendedUntilFree && ms.colliding)) : (ms.colliding || ms.frozen);
-    if (blocked) {
-      freeSince = -1;
-      if (blockedSince < 0) {
-        blockedSince = t;
-        attempts = 0;
-        nextLook = t + reaction;
-        answerAt = -1;
-        blockAxis = penAxis;
-      }
-      if (s.mode == Mode::Manual && s.pauseWhenFrozen && !handPaused && ms.frozen && t - blockedSince >= reaction) {
-        op->setPath({op->intended()}, 1.0, t); // stop pushing on
-        handPaused = true;
-      }
-      if (answerAt < 0 && t >= nextLook) {
-        Vec3 g;
-        const int32_t at = s.mode == Mode::Snap ? ms.index : s.mode == Mode::Manual ? handIndex : -1;
-        if (ask(ms, snap.toolPosition, penAxis, at, g)) {
-          answer = perturb(g, s.oracleErrorDeg * std::pow(0.5, attempts), rng);
-          ++attempts;
-          answerAt = t + hp.oracleDelay_s;
-        } else {
-          // No free axis in sight: try one within the exploration cone around the axis the pen had
-          // when it was blocked (a search, not a random walk away from it).
-          answer = perturb(blockAxis, std::uniform_real_distribution<double>(0, hp.exploreConeDeg)(rng), rng);
-          answerAt = t + reaction;
-        }
-      }
-      if (answerAt >= 0 && t >= answerAt) {
-        op->setPreferredAxis(answer);
-        nextLook = t + deg2rad(modes::angleDeg(penAxis, answer)) / deg2rad(hp.turnRate_deg_s) + reaction + 0.1;
-        answerAt = -1;
-      }
-      if (t - blockedSince > s.giveUp_s) {
-        if (s.mode == Mode::Manual) {
-          if (ms.frozen) {
-            // Give up the CL point the freeze holds: take the pen away and go on along the route.
-            const int32_t k = nearestCl(snap.toolPosition, handIndex, 16);
-            giveUp(k);
-            post(ServoCommand::Kind::Release, 0);
-            suspendedUntilFree = true;
-            if (handPaused) {
-              traceFrom(k + 1);
-              handPaused = false;
-            }
-          }
-        } else {
-          post(ServoCommand::Kind::User, kModeSkip);
-        }
-        blockedSince = -1;
-      }
-    } else {
-      if (freeSince < 0) freeSince = t;
-      // Free only for a moment (the pose flickers between free and red): the search and its
-      // give-up clock go on; free for a reaction time, they end.
-      if (t - freeSince >= reaction) {
-        blockedSince = -1;
-        answerAt = -1;
-      }
-      if (s.mode == Mode::Manual && handPaused && t - freeSince >= reaction) {
-        // Go on along the route from the point after the last one recorded.
-        traceFrom(ms.index + 1);
-        handPaused = false;
-      }
-      // The hand keeps the axis it has (it does not go back to upright).
-      if (!verify) op->setPreferredAxis(penAxis);
-    }
-    // Manual, free for a reaction time (or still red after a give-up with the route run out): the
-    // operator sees CL points left behind without a record (the recorded trace shows the gap), or
-    // has come to the end of the route with some still open: back to the first open one (seed 000
-    // §5.2: "has to move the pen back to a previous position"). A point gone back to three times
-    // without success is given up.
-    if (s.mode == Mode::Manual && !handPaused && !ms.frozen) {
-      const bool atEnd = t > op->pathEndTime() + reaction;
-      const bool settled = blocked ? (suspendedUntilFree && atEnd) : t - freeSince >= reaction;
-      if (settled && (open + 2 < handIndex || atEnd)) {
-        if (returnsTo[size_t(open)] >= 3) {
-          giveUp(open);
-        } else {
-          ++returnsTo[size_t(open)];
-          ++st.returns;
-          returning = true;
-          returnTo = open;
-          blockedSince = -1;
-          answerAt = -1;
-          post(ServoCommand::Kind::User, kModePause);
-          std::vector<Vec3> back{op->intended()};
-          for (int32_t k = std::min(handIndex, int32_t(n) - 1); k >= open; --k) back.push_back(flat.cl[size_t(k)]);
-          op->setPath(std::move(back), s.leadSpeed_mm_s, t);
-        }
-      }
+    eyes->look(t, ms, snap.toolPosition, snap.device.axis());
+    if (eyes->finished()) {
+      finished = true;
+      break;
     }
   }
   servo.stop();
   while (servo.popPosture(p)) absorb(p);
   st.ticks = tick;
+  if (eyes) {
+    st.oracleCalls = eyes->oracleCalls();
+    st.returns = eyes->returns();
+  }
   st.finished = finished;
   st.duration_s = t;
 
@@ -478,12 +227,12 @@ SessionResult runSession(const SessionSetup& s) {
   st.turnInPlaceMaxDeg = ms.turnInPlaceMaxDeg;
   const std::vector<Posture> latest = latestPerIndex(result.postures);
   if (s.mode == Mode::Manual) {
-    st.clDone = doneCount;
-    int32_t reach = finished ? int32_t(n) - 1 : furthest;
+    st.clDone = eyes->doneCount();
+    int32_t reach = finished ? int32_t(n) - 1 : eyes->furthest();
     for (const Posture& q : result.postures) reach = std::max(reach, q.clIndex);
-    for (int32_t k = 0; k <= reach && k < int32_t(n); ++k) st.clSkipped += done[size_t(k)] ? 0 : 1;
+    for (int32_t k = 0; k <= reach && k < int32_t(n); ++k) st.clSkipped += eyes->done(size_t(k)) ? 0 : 1;
   } else if (s.mode == Mode::Snap) {
-    st.clDone = doneCount;
+    st.clDone = eyes->doneCount();
     st.clSkipped = ms.skipped;
   } else {
     st.clDone = latest.size();

@@ -18,11 +18,12 @@
 // What runs: a SimPenDevice held by a SimOperator (the arm: delay, bandwidth, tremor, press),
 // the mode's ModeController in a ServoLoop stepped at dt_s, and every workerEvery ticks a scene
 // refresh at the pose the servo publishes (local triangle set for the proxy, exact body query
-// against part and fixtures). The operator's "eyes" live here: they follow the lead (the
-// current snap point or test posture), and when the tool turns red (collision) they look at the
-// ghost tool (the solver's answer, hc::bestFreeAxis or the batch solve) after a reaction delay,
-// turn the pen toward it with an error that halves on every retry, and skip a point after
-// giveUp_s. Everything random comes from `seed`.
+// against part and fixtures). The operator's "eyes" are an OperatorEyes (operator_eyes.h, the
+// same class the GUI's hand thread runs): they follow the lead (the current snap point or test
+// posture), and when the tool turns red (collision) they look at the ghost tool (the solver's
+// answer, the batch solve or hc::bestFreeAxis) after a reaction delay, turn the pen toward it
+// with an error that halves on every retry, and skip a point after giveUp_s; in manual they
+// also send the hand back for the CL points it passed. Everything random comes from `seed`.
 //
 // The snap-vs-manual comparison (seed 000 §5.2, `hapticam bench modes`) is made fair by giving
 // both hand modes the same things: the same arm (OperatorParams, seed), the same oracle (the
