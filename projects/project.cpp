@@ -1,7 +1,7 @@
 #include "projects/project.h"
 #include "projects/posture_recorder.h"
 #include "projects/posture_codec.h"
-#include "projects/bulk_memory.h"
+#include "model/core/huge_vector.h"
 #include "projects/project_impl.h"
 #include "projects/tree_codec.h"
 #include "projects/schema.h"

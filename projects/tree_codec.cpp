@@ -1,6 +1,6 @@
 #include "projects/tree_codec.h"
 #include "model/core/error.h"
-#include "projects/bulk_memory.h"
+#include "model/core/huge_vector.h"
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>
