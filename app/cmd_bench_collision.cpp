@@ -15,7 +15,10 @@
 // queries with the tree nodes bounded, the triangles resolved exactly, their page faults and
 // the least time of five re-runs of the same posture: a re-run as slow as the first is the
 // query's own work (an algorithmic tail), a fast one points at the machine, the cache or a
-// first touch of memory.
+// first touch of memory. For each of these three it also prints the least of three timed
+// passes over all postures (the worst of which is the query's algorithmic worst case) and a
+// floor: one median-cost posture timed as often as there are postures, whose tail is the
+// machine's alone.
 #include "app/bench_timing.h"
 #include "app/command.h"
 #include "app/part_source.h"
@@ -119,6 +122,17 @@ auto timedFaults(Stat& st, F&& f) {
   auto r = timed(st, std::forward<F>(f));
   st.faults.push_back(minorFaults() - f0);
   return r;
+}
+
+// Gives st room for n queries with its pages touched, so that recording a query's times does
+// not fault (timedFaults would count the bench's own first touches as the query's).
+void prepare(Stat& st, size_t n) {
+  st.us.assign(n, 0.0);
+  st.us.clear();
+  st.wallUs.assign(n, 0.0);
+  st.wallUs.clear();
+  st.faults.assign(n, 0);
+  st.faults.clear();
 }
 
 // Faults summary of a Stat: the total and the number of queries that took any.
@@ -248,6 +262,7 @@ int runBenchCollision(Args& a) {
   Stat sBool{"exact_bool", {}, {}, {}}, sDist{"exact_distance", {}, {}, {}}, sPts{"points", {}, {}, {}},
       sPtsKdop{"points_kdop_tree", {}, {}, {}}, sGouge{"gouge", {}, {}, {}},
       sMark{"marking", {}, {}, {}}, sBruteP{"brute_points", {}, {}, {}}, sBruteT{"brute_triangles", {}, {}, {}};
+  for (Stat* st : {&sBool, &sDist, &sPts, &sPtsKdop, &sGouge, &sMark}) prepare(*st, postures.size());
   hc::ExactRequest boolReq;
   boolReq.wantDistance = false;
   hc::PointsRequest ptsReq;
@@ -559,6 +574,7 @@ int runBenchCollision(Args& a) {
                        [&](size_t x, size_t y) { return best[x] < best[y]; });
       const size_t mid = byBest[byBest.size() / 2];
       Stat floor{"floor", {}, {}, {}};
+      prepare(floor, postures.size());
       for (size_t r = 0; r < postures.size(); ++r) timedFaults(floor, [&] { return runKind(kd, postures[mid]); });
       std::fprintf(stderr,
                    "%s best of 3 per posture: median %.2f p99 %.2f max %.2f us (posture %zu); floor, posture %zu "
