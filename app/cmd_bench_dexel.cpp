@@ -9,7 +9,7 @@
 // the force sums (interferenceSums: no hit list), deep in material (the tip pushed flute + 5 mm
 // into the part along the axis, hit list and sums), at stride 2 (every other ray in both
 // directions), and on a z-dexel volume (z rays only). --kernel picks the interference's row
-// kernel (scalar, sse2, avx2; default the best the CPU runs).
+// kernel (scalar, sse2, avx2, avx512; default the best the CPU runs).
 #include "app/bench_timing.h"
 #include "app/command.h"
 #include "app/part_source.h"
@@ -127,7 +127,8 @@ int runBenchDexel(Args& a) {
     if (*kernelText == "scalar") k = hc::DexelKernel::Scalar;
     else if (*kernelText == "sse2") k = hc::DexelKernel::Sse2;
     else if (*kernelText == "avx2") k = hc::DexelKernel::Avx2;
-    else throw InputError("argument", "--kernel must be scalar, sse2 or avx2, not '" + *kernelText + "'");
+    else if (*kernelText == "avx512") k = hc::DexelKernel::Avx512;
+    else throw InputError("argument", "--kernel must be scalar, sse2, avx2 or avx512, not '" + *kernelText + "'");
     if (!hc::setDexelKernel(k)) throw InputError("argument", "--kernel " + *kernelText + ": this CPU or build cannot run it");
   }
   if (nPostures < 1 || nPostures > 10000000) throw InputError("argument", "--postures must be 1..10000000");
@@ -320,7 +321,8 @@ hc::app::CommandRegistrar s_reg{
     {"bench dexel", "time dexel volumes: build, memory, interference query, sweep removal",
      "bench dexel [PART] [--spacing MM] [--postures N] [--segments N] [--tool SPEC] [--kernel K] [--json]\n"
      "  PART: a closed part (file or gen:...); default a generated closed mould block of 140k triangles.\n"
-     "  --kernel: the interference's row kernel, scalar, sse2 or avx2 (default: the best the CPU runs).\n"
+     "  --kernel: the interference's row kernel, scalar, sse2, avx2 or avx512 (default: the best the CPU\n"
+     "  runs).\n"
      "  Without --spacing, runs 0.25 and 0.1 mm.",
      runBenchDexel}};
 

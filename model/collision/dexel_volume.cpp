@@ -648,9 +648,10 @@ inline Vec3 familyPoint(int d, double u, double v, double t) {
 
 // ==================================================================== row chord kernels
 // The chords of one row's rays with one piece, a vector of rays at a time (dexel_chords.inc):
-// SSE2 (two lanes, the x86-64 baseline) and AVX2 (four lanes, where the CPU has it). The scalar
-// kernel is rayPieceInterval ray by ray; the vector kernels cover the frustums with A > 0 and
-// the ball, and give the same chords bit for bit (the other pieces stay scalar).
+// SSE2 (two lanes, the x86-64 baseline), AVX2 (four) and AVX-512 (eight), each where the CPU
+// has it. The scalar kernel is rayPieceInterval ray by ray; the vector kernels cover the
+// frustums with A > 0 and the ball, and give the same chords bit for bit (the other pieces stay
+// scalar).
 #if defined(__x86_64__) && defined(__GNUC__)
 #define HC_DEXEL_SIMD 1
 namespace chords_sse2 {
@@ -670,16 +671,34 @@ template <class M> [[gnu::always_inline]] inline bool vany(M m) { return _mm256_
 #include "model/collision/dexel_chords.inc"
 } // namespace chords_avx2
 #pragma GCC pop_options
+#pragma GCC push_options
+#pragma GCC target("avx512f,avx512dq")
+// AVX-512 F brings FMA: keep a * b + c two roundings, as the scalar path has them.
+#pragma GCC optimize("fp-contract=off")
+// GCC 12's _mm512_sqrt_pd starts from _mm512_undefined_pd, which it then warns about.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+namespace chords_avx512 {
+using Vd = double __attribute__((vector_size(64)));
+constexpr int kLanes = 8;
+[[gnu::always_inline]] inline Vd vsqrt(Vd x) { return _mm512_sqrt_pd(x); }
+template <class M> [[gnu::always_inline]] inline bool vany(M m) { return _mm512_movepi64_mask(__m512i(m)) != 0; }
+#include "model/collision/dexel_chords.inc"
+} // namespace chords_avx512
+#pragma GCC diagnostic pop
+#pragma GCC pop_options
 #else
 #define HC_DEXEL_SIMD 0
 #endif
 
 // The widest vector of any kernel: the row buffers have this much room past their last ray.
-constexpr int kMaxLanes = 4;
+constexpr int kMaxLanes = 8;
 
 DexelKernel bestKernel() {
 #if HC_DEXEL_SIMD
   __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq")) return DexelKernel::Avx512;
   return __builtin_cpu_supports("avx2") ? DexelKernel::Avx2 : DexelKernel::Sse2;
 #else
   return DexelKernel::Scalar;
@@ -696,7 +715,10 @@ void rowChords(DexelKernel kernel, const RayPiece& p, int d, double v, double u0
   const bool frustum = p.kind == Piece::Frustum && !(std::abs(p.A) < 1e-14) && p.A > 0;
   const bool sphere = p.kind == Piece::SphereSlab;
   if (kernel != DexelKernel::Scalar && (frustum || sphere)) {
-    if (kernel == DexelKernel::Avx2) {
+    if (kernel == DexelKernel::Avx512) {
+      if (frustum) chords_avx512::frustumChords(p, v, u0, h, i0, stride, n, mlo, mhi, lo, hi);
+      else chords_avx512::sphereChords(p, v, u0, h, i0, stride, n, mlo, mhi, lo, hi);
+    } else if (kernel == DexelKernel::Avx2) {
       if (frustum) chords_avx2::frustumChords(p, v, u0, h, i0, stride, n, mlo, mhi, lo, hi);
       else chords_avx2::sphereChords(p, v, u0, h, i0, stride, n, mlo, mhi, lo, hi);
     } else {
@@ -867,6 +889,9 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
   for (int d = 0; d < 3; ++d) {
     const Family& f = m_fam[d];
     if (f.nu == 0) continue;
+    // Read once: the stores to the chunk's buffers would otherwise make the compiler reload them.
+    const DexelSegment* const pool = f.pool.data();
+    const double u0 = f.u0, sp = m_h;
     double vMin = kInf, vMax = -kInf;
     for (int k = 0; k < np; ++k) {
       rp[k] = rayPiece(pieces[k], d);
@@ -919,8 +944,10 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
         for (int k = 0; k < n;) {
           const int i = c0 + k * stride;
           // The chunk's rays in this tile: up to the first multiple of stride in the next one.
-          const int next = ((i / kTile + 1) * kTile + stride - 1) / stride * stride;
-          const int kEnd = std::min(n, (next - c0) / stride);
+          // (No division at stride 1, the full resolution: this runs once per tile.)
+          const int tileEnd = (i / kTile + 1) * kTile;
+          const int kEnd =
+              stride == 1 ? std::min(n, tileEnd - c0) : std::min(n, ((tileEnd + stride - 1) / stride * stride - c0) / stride);
           const DexelSegment& tile = tileRow[i / kTile];
           if (!(double(tile.t1) >= dLo && double(tile.t0) <= dHi)) { // no material near the tool in this tile
             k = kEnd;
@@ -929,7 +956,7 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
           for (; k < kEnd; ++k) {
             const Ray& r = rowRays[c0 + k * stride];
             if (r.count == 0) continue;
-            const DexelSegment* sg = f.pool.data() + r.first;
+            const DexelSegment* sg = pool + r.first;
             const double mlo = sg[0].t0, mhi = sg[r.count - 1].t1;
             if (mhi < dLo || mlo > dHi) continue;
             kMlo[k] = mlo;
@@ -950,7 +977,7 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
           double* cl = chLo[q];
           double* chh = chHi[q];
           for (int k = kFirst; k < a; ++k) cl[k] = kInf, chh[k] = -kInf;
-          rowChords(kernel, rp[act[q]], d, v, f.u0, m_h, c0 + a * stride, stride, b - a + 1, kMlo + a, kMhi + a, cl + a,
+          rowChords(kernel, rp[act[q]], d, v, u0, sp, c0 + a * stride, stride, b - a + 1, kMlo + a, kMhi + a, cl + a,
                     chh + a);
           for (int k = b + 1; k <= kLast; ++k) cl[k] = kInf, chh[k] = -kInf;
           if (q < nBody) bq[nbq++] = q;
@@ -995,7 +1022,7 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
               if (nm > 0 && ivs[m].lo <= ivs[nm - 1].hi + kMergeGap) ivs[nm - 1].hi = std::max(ivs[nm - 1].hi, ivs[m].hi);
               else ivs[nm++] = ivs[m];
             }
-            const double u = f.u0 + (c0 + k * stride + 0.5) * m_h;
+            const double u = u0 + (c0 + k * stride + 0.5) * sp;
             const DexelSegment* sg = cd.sg;
             for (uint32_t s = 0; s < cd.count; ++s) {
               const double s0 = sg[s].t0, s1 = sg[s].t1;
@@ -1022,7 +1049,9 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
             for (int b = 0; b < ncq; ++b) cl[b] = chLo[cq[b]] + kFirst, chh[b] = chHi[cq[b]] + kFirst;
             const int span = kLast - kFirst + 1;
             double* cplx = kCplx + kFirst;
-            if (kernel == DexelKernel::Avx2)
+            if (kernel == DexelKernel::Avx512)
+              chords_avx512::rayElements(bl, bh, nbq, cl, chh, ncq, span, rbL, rbH, rcL, rcH, cplx);
+            else if (kernel == DexelKernel::Avx2)
               chords_avx2::rayElements(bl, bh, nbq, cl, chh, ncq, span, rbL, rbH, rcL, rcH, cplx);
             else
               chords_sse2::rayElements(bl, bh, nbq, cl, chh, ncq, span, rbL, rbH, rcL, rcH, cplx);
@@ -1041,7 +1070,7 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
                 const double bLo = rbL[x], bHi = rbH[x], cLo = rcL[x], cHi = rcH[x];
                 const bool body = bHi > bLo, cut = cHi > cLo;
                 if (!body && !cut) continue; // no hit on this ray
-                const double u = f.u0 + (c0 + cd.k * stride + 0.5) * m_h;
+                const double u = u0 + (c0 + cd.k * stride + 0.5) * sp;
                 auto add = [&](int pt, double s0, double s1, double l, double h) __attribute__((always_inline)) {
                   HitList& hl = hitList[pt];
                   const int at = nh[pt]++;
@@ -1074,7 +1103,9 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
                 SumSink::Portion& po = *portions[pt];
                 double acc[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
                 const double C[3] = {po.C.x(), po.C.y(), po.C.z()};
-                if (kernel == DexelKernel::Avx2)
+                if (kernel == DexelKernel::Avx512)
+                  chords_avx512::accumulateHits<D>(hl.u, hl.tm, hl.dz, hl.delta, v, C, nh[pt], acc);
+                else if (kernel == DexelKernel::Avx2)
                   chords_avx2::accumulateHits<D>(hl.u, hl.tm, hl.dz, hl.delta, v, C, nh[pt], acc);
                 else
                   chords_sse2::accumulateHits<D>(hl.u, hl.tm, hl.dz, hl.delta, v, C, nh[pt], acc);
@@ -1100,7 +1131,7 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
                 const double bLo = rbL[x], bHi = rbH[x], cLo = rcL[x], cHi = rcH[x];
                 const bool body = bHi > bLo, cut = cLo <= cHi;
                 if (!body && !cut) continue;
-                const double u = f.u0 + (c0 + cd.k * stride + 0.5) * m_h;
+                const double u = u0 + (c0 + cd.k * stride + 0.5) * sp;
                 for (uint32_t s = 0; s < cd.count; ++s) {
                   const double s0 = cd.sg[s].t0, s1 = cd.sg[s].t1;
                   if (s1 < dLo) continue;
@@ -1147,6 +1178,7 @@ const char* dexelKernelName(DexelKernel kernel) {
   case DexelKernel::Scalar: return "scalar";
   case DexelKernel::Sse2: return "sse2";
   case DexelKernel::Avx2: return "avx2";
+  case DexelKernel::Avx512: return "avx512";
   }
   return "?";
 }

@@ -133,13 +133,14 @@ struct PortionCentres {
 };
 PortionCentres portionCentres(const Tool& tool, const Vec3& ref, const Vec3& axis);
 
-// The instruction set that computes the interference queries' chords (one row of rays at a
-// time): Scalar (ray by ray), Sse2 (two rays per instruction, the x86-64 baseline) or Avx2
-// (four). All give the same results bit for bit; the default is the best the CPU runs. For tests
-// and benchmarks: setDexelKernel changes it for the whole process (queries in flight keep the
-// one they started with) and returns false, changing nothing, when the CPU or the build cannot
-// run that kernel.
-enum class DexelKernel : uint8_t { Scalar, Sse2, Avx2 };
+// The instruction set that computes the interference queries' chords and merges (one row of
+// rays at a time): Scalar (ray by ray), Sse2 (two rays per instruction, the x86-64 baseline),
+// Avx2 (four) or Avx512 (eight; AVX-512 F and DQ). All give the same hits bit for bit, and
+// interferenceSums the same sums to rounding (the vector kernels add the terms in another
+// order); the default is the best the CPU runs. For tests and benchmarks: setDexelKernel changes
+// it for the whole process (queries in flight keep the one they started with) and returns false,
+// changing nothing, when the CPU or the build cannot run that kernel.
+enum class DexelKernel : uint8_t { Scalar, Sse2, Avx2, Avx512 };
 bool setDexelKernel(DexelKernel kernel);
 DexelKernel dexelKernel();
 const char* dexelKernelName(DexelKernel kernel);

@@ -263,7 +263,7 @@ TEST(DexelBrute, SumsEqualTheSumOfTheListedHits) {
   }
 }
 
-// The row kernels (scalar, SSE2, AVX2, as far as the CPU runs them) give the same hits bit for
+// The row kernels (scalar, SSE2, AVX2, AVX-512, as far as the CPU runs them) give the same hits bit for
 // bit and the same force sums to rounding, at stride 1 and 2, on random postures of every cutter kind, including
 // deep ones (the holder buried, axes near horizontal); the deep ones also against brute force.
 TEST(DexelBrute, RowKernelsAgreeBitForBitAndDeepPosturesMatchBruteForce) {
@@ -274,7 +274,7 @@ TEST(DexelBrute, RowKernelsAgreeBitForBitAndDeepPosturesMatchBruteForce) {
                          "taper:d=3,angle=8,flute=10,shank=6,holder=12x8"};
   const DexelKernel best = dexelKernel();
   std::vector<DexelKernel> kernels;
-  for (DexelKernel k : {DexelKernel::Scalar, DexelKernel::Sse2, DexelKernel::Avx2})
+  for (DexelKernel k : {DexelKernel::Scalar, DexelKernel::Sse2, DexelKernel::Avx2, DexelKernel::Avx512})
     if (setDexelKernel(k)) kernels.push_back(k);
   ASSERT_TRUE(setDexelKernel(best));
   ASSERT_FALSE(kernels.empty());
