@@ -13,6 +13,78 @@ namespace hc {
 namespace {
 
 constexpr char kMagic[4] = {'H', 'C', 'K', 'T'};
+constexpr uint64_t kFnvBasis = 0xcbf29ce484222325ull, kFnvPrime = 0x100000001b3ull;
+
+// The version-3 checksum of one stretch of the blob: FNV-1a over 64-bit words in four
+// interleaved lanes (word i of each 32-byte block goes to lane i, so the four multiplies of a
+// block are independent and the pass runs near memory speed), the last block padded with
+// zeros, then the lanes and the stretch's length folded by FNV-1a. Fed in pieces of any size
+// (the reads of the decoder), it gives the same as over the stretch at once. Each step is a
+// bijection of its lane, so any one changed word changes the sum.
+class StretchHash {
+public:
+  void add(const void* data, size_t n) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    m_total += n;
+    if (m_have) {
+      const size_t take = std::min(n, sizeof m_buf - m_have);
+      std::memcpy(m_buf + m_have, p, take);
+      m_have += take;
+      p += take;
+      n -= take;
+      if (m_have < sizeof m_buf) return;
+      block(m_buf);
+      m_have = 0;
+    }
+    // The lanes in locals: stored in the object, every block would reload them (the bytes read
+    // through an unsigned char pointer may alias them), 6.4 instead of 2.2 ms per 60 MB here.
+    uint64_t l0 = m_lane[0], l1 = m_lane[1], l2 = m_lane[2], l3 = m_lane[3];
+    for (; n >= sizeof m_buf; p += sizeof m_buf, n -= sizeof m_buf) {
+      uint64_t w[4];
+      std::memcpy(w, p, sizeof w);
+      l0 = (l0 ^ w[0]) * kFnvPrime;
+      l1 = (l1 ^ w[1]) * kFnvPrime;
+      l2 = (l2 ^ w[2]) * kFnvPrime;
+      l3 = (l3 ^ w[3]) * kFnvPrime;
+    }
+    m_lane[0] = l0;
+    m_lane[1] = l1;
+    m_lane[2] = l2;
+    m_lane[3] = l3;
+    if (n) std::memcpy(m_buf, p, n);
+    m_have = n;
+  }
+  uint64_t finish() {
+    if (m_have) {
+      std::memset(m_buf + m_have, 0, sizeof m_buf - m_have);
+      block(m_buf);
+      m_have = 0;
+    }
+    uint64_t h = kFnvBasis;
+    for (uint64_t v : {m_lane[0], m_lane[1], m_lane[2], m_lane[3], uint64_t(m_total)}) h = (h ^ v) * kFnvPrime;
+    return h;
+  }
+
+private:
+  void block(const unsigned char* p) {
+    uint64_t w[4];
+    std::memcpy(w, p, sizeof w);
+    for (int i = 0; i < 4; ++i) m_lane[i] = (m_lane[i] ^ w[i]) * kFnvPrime;
+  }
+  uint64_t m_lane[4] = {kFnvBasis, kFnvBasis ^ 1, kFnvBasis ^ 2, kFnvBasis ^ 3};
+  unsigned char m_buf[32] = {};
+  size_t m_have = 0;
+  uint64_t m_total = 0;
+};
+
+// The three stretches of a blob that the two-thread decode reads apart: [0, tail) the blob's
+// header and the triangle tree's header, nodes and slabs; [tail, mid) its primitive indices
+// and normal slabs; [mid, end) the point tree (end: before the checksum).
+uint64_t foldStretches(uint64_t head, uint64_t tail, uint64_t points) {
+  uint64_t h = kFnvBasis;
+  for (uint64_t v : {head, tail, points}) h = (h ^ v) * kFnvPrime;
+  return h;
+}
 
 // Writes into a buffer sized beforehand (memcpy at a cursor).
 struct Writer {
@@ -51,7 +123,8 @@ std::vector<unsigned char> encode(const PartModelTrees& trees, uint32_t blobVers
   for (const KdopTree::Data* d : {&trees.triangles, &trees.points})
     HC_ASSERT(d->nodes.size() % 2 == 0 && d->slabs.size() == d->nodes.size() / 2 * size_t(d->k),
               "tree arrays to encode");
-  std::vector<unsigned char> out(12 + treeBytes(trees.triangles, blobVersion) + treeBytes(trees.points, blobVersion));
+  const size_t triBytes = treeBytes(trees.triangles, blobVersion), payload = 12 + triBytes + treeBytes(trees.points, blobVersion);
+  std::vector<unsigned char> out(payload + (blobVersion >= 3 ? 8 : 0));
   Writer w{out.data()};
   w.putArray(kMagic, 4);
   w.put(blobVersion);
@@ -74,6 +147,16 @@ std::vector<unsigned char> encode(const PartModelTrees& trees, uint32_t blobVers
     w.putArray(d->prims.data(), d->prims.size());
     w.putArray(d->normalSlabs.data(), d->normalSlabs.size());
   }
+  if (blobVersion >= 3) {
+    const KdopTree::Data& tri = trees.triangles;
+    const size_t tail = 12 + kTreeHeaderBytes + 4 * (tri.nodes.size() + slabFloats(tri, blobVersion));
+    const size_t mid = 12 + triBytes;
+    StretchHash a, b, c;
+    a.add(out.data(), tail);
+    b.add(out.data() + tail, mid - tail);
+    c.add(out.data() + mid, payload - mid);
+    w.put(foldStretches(a.finish(), b.finish(), c.finish()));
+  }
   HC_ASSERT(w.p == out.data() + out.size(), "tree blob size");
   return out;
 }
@@ -84,6 +167,7 @@ struct Cursor {
   size_t at, size;
   const TreeBlobReader& read;
   const std::string& what;
+  StretchHash* hash = nullptr; // version 3: every byte read goes through it, in order
   [[noreturn]] void truncated(const char* item) const {
     throw InputError(what, std::string("tree blob truncated (") + item + ")");
   }
@@ -92,6 +176,7 @@ struct Cursor {
     if (sizeof(T) > size - at) truncated(item);
     T v;
     read(at, &v, sizeof(T));
+    if (hash) hash->add(&v, sizeof(T));
     at += sizeof(T);
     return v;
   }
@@ -99,6 +184,7 @@ struct Cursor {
   template <class T>
   void into(T* dst, uint64_t count) {
     read(at, dst, size_t(count) * sizeof(T));
+    if (hash) hash->add(dst, size_t(count) * sizeof(T));
     at += size_t(count) * sizeof(T);
   }
   template <class T>
@@ -109,7 +195,11 @@ struct Cursor {
   void array(std::vector<T>& v, uint64_t count, const char* item) {
     check<T>(count, item);
     const size_t base = at;
-    readBulk(v, size_t(count), [&](T* dst, size_t n, size_t from) { read(base + from * sizeof(T), dst, n * sizeof(T)); });
+    // Each piece is summed while it is in cache, on the thread that reads it.
+    readBulk(v, size_t(count), [&](T* dst, size_t n, size_t from) {
+      read(base + from * sizeof(T), dst, n * sizeof(T));
+      if (hash) hash->add(dst, n * sizeof(T));
+    });
     at += size_t(count) * sizeof(T);
   }
 };
@@ -169,6 +259,7 @@ void readLeafSlabs(Cursor& c, KdopTree::Data& d, uint64_t nLeafSlabs) {
 
 std::vector<unsigned char> encodeTrees(const PartModelTrees& trees) { return encode(trees, kTreeBlobVersion); }
 std::vector<unsigned char> encodeTreesVersion1(const PartModelTrees& trees) { return encode(trees, 1); }
+std::vector<unsigned char> encodeTreesVersion2(const PartModelTrees& trees) { return encode(trees, 2); }
 
 namespace {
 
@@ -204,6 +295,7 @@ void decodeTree(Cursor& c, KdopTree::Data& d, uint32_t blobVersion) {
 
 // The triangle tree's counts (its header starts at c.at), checked against the blob's size.
 TreeCounts peekCounts(Cursor c) {
+  c.hash = nullptr; // a look ahead: the bytes are summed when they are read for real
   c.get<uint32_t>("tree header");
   c.get<int32_t>("tree header");
   TreeCounts n;
@@ -227,15 +319,48 @@ PartModelTrees decodeTrees(size_t bytes, const TreeBlobReader& read, const std::
   if (bytes < 4 || std::memcmp(magic, kMagic, 4) != 0) throw InputError(what, "not a tree blob (bad magic)");
   c.at = 4;
   const auto blobVersion = c.get<uint32_t>("header");
-  if (blobVersion != 1 && blobVersion != kTreeBlobVersion)
-    throw InputError(what, "tree blob version " + std::to_string(blobVersion) + ", expected 1 or " +
+  if (blobVersion < 1 || blobVersion > kTreeBlobVersion)
+    throw InputError(what, "tree blob version " + std::to_string(blobVersion) + ", expected 1 to " +
                                std::to_string(kTreeBlobVersion));
+  // Version 3: the trees end before the checksum; the three stretches are summed as they are
+  // read (on the thread that reads each) and compared once every read is done. The stored sum is
+  // read last, by the reader that has just read the bytes before it: a blob reader finds an
+  // offset by walking the blob's page chain, and reading the end first would walk (and fault in)
+  // all of it on this thread (measured: +7 ms of this thread's CPU for a 64 MB blob).
+  const bool summed = blobVersion >= 3;
+  size_t end = bytes;
+  uint64_t stored = 0;
+  StretchHash headSum, tailSum, pointSum;
+  if (summed) {
+    if (bytes < 12 + 8) c.truncated("checksum");
+    end = bytes - 8;
+    c.size = end;
+    headSum.add(magic, 4);
+    headSum.add(&blobVersion, 4);
+    c.hash = &headSum;
+  }
+  auto checkSum = [&] {
+    if (!summed) return;
+    const uint64_t got = foldStretches(headSum.finish(), tailSum.finish(), pointSum.finish());
+    if (got != stored) {
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "tree blob checksum mismatch (stored %016llx, computed %016llx)",
+                    static_cast<unsigned long long>(stored), static_cast<unsigned long long>(got));
+      throw InputError(what, buf);
+    }
+  };
+  auto hashOf = [summed](StretchHash& h) { return summed ? &h : nullptr; };
   PartModelTrees t;
   t.version = c.get<uint32_t>("header");
   if (!pointTreeReader) {
-    decodeTree(c, t.triangles, blobVersion);
+    const TreeCounts tri = decodeTreeHead(c, t.triangles, blobVersion);
+    c.hash = hashOf(tailSum);
+    decodeTreeTail(c, t.triangles, tri);
+    c.hash = hashOf(pointSum);
     decodeTree(c, t.points, blobVersion);
-    if (c.at != bytes) throw InputError(what, std::to_string(bytes - c.at) + " bytes after the trees");
+    if (c.at != end) throw InputError(what, std::to_string(end - c.at) + " bytes after the trees");
+    if (summed) read(end, &stored, 8);
+    checkSum();
     return t;
   }
   // A second thread, through its own reader, takes the triangle tree's primitive indices and
@@ -247,18 +372,19 @@ PartModelTrees decodeTrees(size_t bytes, const TreeBlobReader& read, const std::
   std::exception_ptr pointError;
   std::thread worker([&] {
     try {
-      Cursor tail{tailAt, mid, *pointTreeReader, what};
+      Cursor tail{tailAt, mid, *pointTreeReader, what, hashOf(tailSum)};
       decodeTreeTail(tail, t.triangles, tri);
-      Cursor pc{mid, bytes, *pointTreeReader, what};
+      Cursor pc{mid, end, *pointTreeReader, what, hashOf(pointSum)};
       decodeTree(pc, t.points, blobVersion);
-      if (pc.at != bytes) throw InputError(what, std::to_string(bytes - pc.at) + " bytes after the trees");
+      if (pc.at != end) throw InputError(what, std::to_string(end - pc.at) + " bytes after the trees");
+      if (summed) (*pointTreeReader)(end, &stored, 8);
     } catch (...) {
       pointError = std::current_exception();
     }
   });
   std::exception_ptr triangleError;
   try {
-    Cursor head{c.at, tailAt, read, what};
+    Cursor head{c.at, tailAt, read, what, c.hash};
     decodeTreeHead(head, t.triangles, blobVersion);
     if (head.at != tailAt) throw InputError(what, "tree blob framing (triangle tree)");
   } catch (...) {
@@ -267,6 +393,7 @@ PartModelTrees decodeTrees(size_t bytes, const TreeBlobReader& read, const std::
   worker.join();
   if (triangleError) std::rethrow_exception(triangleError);
   if (pointError) std::rethrow_exception(pointError);
+  checkSum();
   return t;
 }
 

@@ -1,8 +1,9 @@
 // The k-DOP tree cache in the project (schema v5, part_trees): built and stored on the first
 // load, loaded afterwards with identical query answers; missing, stale and corrupt blobs are
 // rebuilt (and said so); read-only opens never write; a version-4 file migrates; blobs of the
-// first format (every node's slabs) still load; the second (leaf slabs only, inner ones
-// recomputed) gives back exactly the built arrays.
+// first format (every node's slabs) and the second (leaf slabs only) still load; the third
+// (the second plus a checksum) gives back exactly the built arrays and refuses any changed byte,
+// also one that leaves every slab valid.
 #include "model/collision/collision_query.h"
 #include "model/geom/shapes.h"
 #include "project_test_util.h"
@@ -199,12 +200,14 @@ TEST(PartTrees, LeafSlabFormatRestoresEveryArray) {
     SCOPED_TRACE(n);
     const PartModelPtr m = PartModel::build(makeMouldSurface(n));
     const PartModelTrees t = m->exportTrees();
-    const auto v2 = encodeTrees(t), v1 = encodeTreesVersion1(t);
+    const auto v3 = encodeTrees(t), v2 = encodeTreesVersion2(t), v1 = encodeTreesVersion1(t);
     size_t innerFloats = 0;
     for (const KdopTree::Data* d : {&t.triangles, &t.points})
       for (size_t i = 1; i < d->nodes.size(); i += 2) innerFloats += d->nodes[i] == 0 ? size_t(d->k) : 0;
     EXPECT_EQ(v1.size() - v2.size(), 4 * innerFloats);
-    for (const auto* blob : {&v2, &v1}) {
+    EXPECT_EQ(v3.size(), v2.size() + 8); // the checksum
+    EXPECT_TRUE(std::equal(v2.begin() + 8, v2.end(), v3.begin() + 8)); // after the version, the same
+    for (const auto* blob : {&v3, &v2, &v1}) {
       const PartModelTrees back = decodeTrees(blob->data(), blob->size(), "x");
       EXPECT_EQ(back.version, t.version);
       expectSameData(back.triangles, t.triangles);
@@ -260,26 +263,99 @@ TEST(PartTrees, LeafSlabFormatRefusesBadFraming) {
   }
 }
 
-// Every single-byte change of a stored blob either still loads (a slab value that stays valid:
-// the cache carries no checksum, see the report) or is rebuilt with a note; never a crash, and
-// whatever loads passes fromTrees' checks. Run under the sanitizers in CI.
+// Every single-byte change of a blob: the third format refuses each one (most by the framing or
+// fromTrees' checks, the rest, such as a slab value that stays finite and ordered, by the
+// checksum); the second, without one, loads some of them silently. Never a crash, and whatever
+// loads passes fromTrees' checks. Run under the sanitizers in CI.
 TEST(PartTrees, RandomDamageIsLoadedOrRebuiltNeverUB) {
   const PartModelPtr m = PartModel::build(makeMouldSurface(300));
-  const auto blob = encodeTrees(m->exportTrees());
-  std::mt19937 rng(11);
-  int refused = 0;
-  for (int i = 0; i < 400; ++i) {
-    auto bad = blob;
-    const size_t at = std::uniform_int_distribution<size_t>(0, bad.size() - 1)(rng);
-    bad[at] = static_cast<unsigned char>(bad[at] ^ (1u << (i % 8)) ^ (i % 3 == 0 ? 0xFF : 0));
-    try {
-      PartModelTrees t = decodeTrees(bad.data(), bad.size(), "x");
-      PartModel::fromTrees(m->mesh(), std::move(t), "x");
-    } catch (const InputError&) {
-      ++refused;
+  for (const auto& blob : {encodeTrees(m->exportTrees()), encodeTreesVersion2(m->exportTrees())}) {
+    const bool summed = blob.size() == encodeTrees(m->exportTrees()).size();
+    SCOPED_TRACE(summed ? "version 3" : "version 2");
+    std::mt19937 rng(11);
+    int refused = 0, byChecksum = 0;
+    for (int i = 0; i < 400; ++i) {
+      auto bad = blob;
+      const size_t at = std::uniform_int_distribution<size_t>(0, bad.size() - 1)(rng);
+      bad[at] = static_cast<unsigned char>(bad[at] ^ (1u << (i % 8)) ^ (i % 3 == 0 ? 0xFF : 0));
+      try {
+        PartModelTrees t = decodeTrees(bad.data(), bad.size(), "x");
+        PartModel::fromTrees(m->mesh(), std::move(t), "x");
+      } catch (const InputError& e) {
+        ++refused;
+        byChecksum += std::string(e.what()).find("checksum mismatch") != std::string::npos;
+      }
+    }
+    if (summed) {
+      EXPECT_EQ(refused, 400);
+      EXPECT_GT(byChecksum, 0);
+    } else {
+      EXPECT_GT(refused, 0);
+      EXPECT_LT(refused, 400);
+      EXPECT_EQ(byChecksum, 0);
     }
   }
-  EXPECT_GT(refused, 0);
+}
+
+// The blob offset of a leaf slab's upper value whose lowest mantissa bit, flipped, loosens it
+// (the value grows: still finite, still above its lower value, still holding its triangles).
+size_t looseningSlabByte(const std::vector<unsigned char>& blob, const KdopTree::Data& tri) {
+  const size_t first = 12 + 4 + 4 + 4 * 8 + 4 * tri.nodes.size(); // the first leaf slab value
+  for (size_t j = 1;; j += 2) {
+    float v = 0;
+    std::memcpy(&v, blob.data() + first + 4 * j, 4);
+    uint32_t bits = 0;
+    std::memcpy(&bits, &v, 4);
+    bits ^= 1u;
+    float w = 0;
+    std::memcpy(&w, &bits, 4);
+    if (w > v) return first + 4 * j;
+  }
+}
+
+// A flipped bit in a leaf slab that leaves it valid: a blob of the third format in the file is
+// refused by its checksum and rebuilt (and stored again, then loaded); the same flip in a blob of
+// the second format loads, as that format always did.
+TEST(PartTrees, ChecksumRefusesAValidLookingFlippedSlab) {
+  const std::string path = scratchPath();
+  const TriMesh mesh = makeMouldSurface(3000);
+  const ProjectId id = makeProject(path, mesh);
+  const PartModelTrees trees = PartModel::build(mesh)->exportTrees();
+  for (bool third : {true, false}) {
+    SCOPED_TRACE(third ? "version 3" : "version 2");
+    auto blob = third ? encodeTrees(trees) : encodeTreesVersion2(trees);
+    blob[looseningSlabByte(blob, trees.triangles)] ^= 1u;
+    rawSql(path, "DELETE FROM part_trees");
+    rawSql(path, "INSERT INTO part_trees(mesh_id, mesh_hash, k, built, data) SELECT mesh_id, '" +
+                     meshContentHash(mesh) + "', 26, '2026-01-01T00:00:00Z', X'" + hex(blob) +
+                     "' FROM parts WHERE id = " + std::to_string(id));
+    std::string note;
+    {
+      Project p = Project::open(path);
+      const PartModelPtr m = p.loadPartModel(id, {}, &note);
+      if (third) {
+        EXPECT_EQ(note.substr(0, 44), "trees invalid (tree blob checksum mismatch (") << note;
+        EXPECT_NE(note.find(": rebuilt and stored"), std::string::npos) << note;
+      } else {
+        EXPECT_EQ(note, "trees loaded");
+      }
+      expectSameAsBuilt(*m, mesh);
+    }
+    if (third) {
+      Project::open(path).loadPartModel(id, {}, &note);
+      EXPECT_EQ(note, "trees loaded");
+    }
+  }
+  // The error names the blob's source and the problem.
+  auto blob = encodeTrees(trees);
+  blob[looseningSlabByte(blob, trees.triangles)] ^= 1u;
+  try {
+    decodeTrees(blob.data(), blob.size(), "mould.hcproj");
+    ADD_FAILURE() << "decoded";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("mould.hcproj"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("checksum mismatch"), std::string::npos) << e.what();
+  }
 }
 
 // The point tree decoded on a second thread through a second reader gives the same arrays, and
@@ -287,7 +363,7 @@ TEST(PartTrees, RandomDamageIsLoadedOrRebuiltNeverUB) {
 TEST(PartTrees, TwoThreadDecodeMatches) {
   const PartModelPtr m = PartModel::build(makeMouldSurface(2000));
   const PartModelTrees t = m->exportTrees();
-  for (const auto& blob : {encodeTrees(t), encodeTreesVersion1(t)}) {
+  for (const auto& blob : {encodeTrees(t), encodeTreesVersion2(t), encodeTreesVersion1(t)}) {
     const TreeBlobReader reader = [&blob](size_t at, void* dst, size_t n) { std::memcpy(dst, blob.data() + at, n); };
     const PartModelTrees back = decodeTrees(blob.size(), reader, "x", &reader);
     expectSameData(back.triangles, t.triangles);
@@ -298,6 +374,23 @@ TEST(PartTrees, TwoThreadDecodeMatches) {
         std::memcpy(dst, blob.data() + at, n);
       };
       EXPECT_THROW(decodeTrees(cut, shortReader, "x", &shortReader), InputError) << cut;
+    }
+  }
+  // The third format: a changed last byte of each stretch (the triangle tree's slabs, read on
+  // this thread; its normal slabs and the point tree's, on the second) is refused by the sum.
+  const auto blob = encodeTrees(t);
+  const size_t leaves = (t.triangles.nodes.size() / 2 + 1) / 2; // 2L - 1 nodes
+  const size_t tail = 12 + 40 + 4 * (t.triangles.nodes.size() + leaves * size_t(t.triangles.k));
+  const size_t mid = tail + 4 * (t.triangles.prims.size() + t.triangles.normalSlabs.size());
+  for (size_t at : {tail - 1, mid - 1, blob.size() - 9}) {
+    auto bad = blob;
+    bad[at] ^= 1u;
+    const TreeBlobReader reader = [&bad](size_t a, void* dst, size_t n) { std::memcpy(dst, bad.data() + a, n); };
+    try {
+      decodeTrees(bad.size(), reader, "x", &reader);
+      ADD_FAILURE() << "decoded with byte " << at << " changed";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("checksum mismatch"), std::string::npos) << at << ": " << e.what();
     }
   }
 }
