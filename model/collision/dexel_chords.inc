@@ -182,3 +182,54 @@ void accumulateHits(const double* us, const double* tms, const double* dzs, cons
   for (int q = 0; q < 10; ++q)
     for (int l = 0; l < kLanes; ++l) acc[q] += (*sums[q])[l];
 }
+
+// accumulateHits for the rays with one material segment, ray k < n of the span holding
+// [s0[k], s1[k]] (the ray at u = u0 + (i0 + k stride + 0.5) h) and the portion's element
+// [eL[k], eH[k]]: the hit is their overlap where it is not empty and sel[k] == 0. found counts
+// the hits, depthMax their largest depth.
+template <int D>
+void accumulateRays(const double* s0, const double* s1, const double* eL, const double* eH, const double* sel,
+                    double u0, double h, int i0, int stride, double v, const double* C, int n, double* acc,
+                    size_t& found, double& depthMax) {
+  const Vd zero = splat(0.0), one = splat(1.0);
+  Vd W = zero, Px = zero, Py = zero, Pz = zero, S = zero, Rx = zero, Ry = zero, Rz = zero, dep = zero, cnt = zero;
+  Vd nHit = zero, dmax = zero;
+  Vd di = laneIndices(i0, stride);
+  const double step = double(kLanes) * double(stride);
+  for (int k = 0; k < n; k += kLanes, di += step) {
+    const Vd a = vload(s0 + k), b = vload(s1 + k), el = vload(eL + k), eh = vload(eH + k);
+    const Vd l = a < el ? el : a;  // std::max(s0, lo)
+    const Vd hh = eh < b ? eh : b; // std::min(s1, hi)
+    const auto valid = (hh > l) & (vload(sel + k) == zero);
+    if (!vany(valid)) continue;
+    const Vd u = u0 + (di + 0.5) * h;
+    const Vd dz = valid ? hh - l : zero;
+    const Vd tm = 0.5 * (l + hh), delta = 0.5 * (a + b) - tm;
+    const Vd mx = D == 0 ? tm : (D == 1 ? splat(v) : u);
+    const Vd my = D == 0 ? u : (D == 1 ? tm : splat(v));
+    const Vd mz = D == 0 ? splat(v) : (D == 1 ? u : tm);
+    const Vd ex = C[0] - mx, ey = C[1] - my, ez = C[2] - mz;
+    const Vd nn = vsqrt(ex * ex + ey * ey + ez * ez);
+    const auto ok = valid & (nn > 0);
+    const Vd w = ok ? dz / (ok ? nn : one) : zero, dw = delta * w;
+    W += w;
+    Px += w * mx;
+    Py += w * my;
+    Pz += w * mz;
+    S += dw;
+    Rx += dw * mx;
+    Ry += dw * my;
+    Rz += dw * mz;
+    dep += ok ? dz : zero;
+    cnt += ok ? one : zero;
+    nHit += valid ? one : zero;
+    dmax = dmax < dz ? dz : dmax;
+  }
+  const Vd* sums[10] = {&W, &Px, &Py, &Pz, &S, &Rx, &Ry, &Rz, &dep, &cnt};
+  for (int q = 0; q < 10; ++q)
+    for (int l = 0; l < kLanes; ++l) acc[q] += (*sums[q])[l];
+  for (int l = 0; l < kLanes; ++l) {
+    found += size_t(nHit[l]);
+    depthMax = std::max(depthMax, dmax[l]);
+  }
+}

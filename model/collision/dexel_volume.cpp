@@ -872,7 +872,9 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
   };
   Candidate cand[kChunk];
   double kMlo[kChunk + kMaxLanes], kMhi[kChunk + kMaxLanes];
-  double kCplx[kChunk + kMaxLanes]; // 1: a ray the scalar way (two body elements, or no room)
+  // Per ray of the chunk: 0 one segment, 2 several (the vector path), 1 the scalar way (two body
+  // elements).
+  double kCplx[kChunk + kMaxLanes];
   // Per ray of the span kFirst..kLast: its body element and cutter chord (the vector path).
   double rbL[kChunk + kMaxLanes], rbH[kChunk + kMaxLanes], rcL[kChunk + kMaxLanes], rcH[kChunk + kMaxLanes];
   // The hits of the chunk's simple rays per portion, for the vector sums (SumSink), and the
@@ -961,6 +963,7 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
             if (mhi < dLo || mlo > dHi) continue;
             kMlo[k] = mlo;
             kMhi[k] = mhi;
+            kCplx[k] = r.count > 1 ? 2.0 : 0.0;
             cand[nr++] = Candidate{sg, r.count, k};
           }
         }
@@ -1056,14 +1059,47 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
             else
               chords_sse2::rayElements(bl, bh, nbq, cl, chh, ncq, span, rbL, rbH, rcL, rcH, cplx);
             if constexpr (std::is_same_v<Sink, SumSink>) {
-              // The simple rays' hits, cut as the scalar path does, as two lists (body, cutter;
-              // a ray whose hits would not fit goes the scalar way), summed in vectors.
+              // The rays of one segment summed in vectors straight from the span's arrays; the
+              // hits of rays of several segments, cut as the scalar path does, as two lists
+              // (body, cutter; a ray whose hits would not fit goes the scalar way), summed in
+              // vectors too; the rest hit by hit.
+              SumSink::Portion* portions[2] = {&sink.holder, &sink.cutter};
+              const double* elemLo[2] = {rbL, rcL};
+              const double* elemHi[2] = {rbH, rcH};
+              for (int pt = 0; pt < 2; ++pt) {
+                SumSink::Portion& po = *portions[pt];
+                double acc[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+                size_t found = 0;
+                double depthMax = 0;
+                const double C[3] = {po.C.x(), po.C.y(), po.C.z()};
+                const int i0 = c0 + kFirst * stride;
+                if (kernel == DexelKernel::Avx512)
+                  chords_avx512::accumulateRays<D>(kMlo + kFirst, kMhi + kFirst, elemLo[pt], elemHi[pt], cplx, u0, sp, i0,
+                                                   stride, v, C, span, acc, found, depthMax);
+                else if (kernel == DexelKernel::Avx2)
+                  chords_avx2::accumulateRays<D>(kMlo + kFirst, kMhi + kFirst, elemLo[pt], elemHi[pt], cplx, u0, sp, i0,
+                                                 stride, v, C, span, acc, found, depthMax);
+                else
+                  chords_sse2::accumulateRays<D>(kMlo + kFirst, kMhi + kFirst, elemLo[pt], elemHi[pt], cplx, u0, sp, i0,
+                                                 stride, v, C, span, acc, found, depthMax);
+                if (found == 0) continue;
+                po.W += acc[0];
+                po.P += Vec3(acc[1], acc[2], acc[3]);
+                po.S += acc[4];
+                po.R += Vec3(acc[5], acc[6], acc[7]);
+                po.depth += acc[8];
+                po.hits += size_t(acc[9]);
+                res.found += found;
+                if (pt == 0) res.bodyHit = true, res.bodyDepthMax = std::max(res.bodyDepthMax, depthMax);
+                else res.cutterHit = true, res.cutterDepthMax = std::max(res.cutterDepthMax, depthMax);
+              }
               int nh[2] = {0, 0}, nx = 0;
               double dMax[2] = {0, 0};
               for (int c = 0; c < nr; ++c) {
                 const Candidate& cd = cand[c];
                 const int x = cd.k - kFirst;
-                if (cplx[x] != 0 || nh[0] + int(cd.count) > kMaxEntries || nh[1] + int(cd.count) > kMaxEntries) {
+                if (cplx[x] == 0) continue; // done above
+                if (cplx[x] == 1 || nh[0] + int(cd.count) > kMaxEntries || nh[1] + int(cd.count) > kMaxEntries) {
                   xray[nx++] = c;
                   continue;
                 }
@@ -1095,7 +1131,6 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
                   }
                 }
               }
-              SumSink::Portion* portions[2] = {&sink.holder, &sink.cutter};
               for (int pt = 0; pt < 2; ++pt) {
                 if (nh[pt] == 0) continue;
                 HitList& hl = hitList[pt];
@@ -1124,7 +1159,7 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
               for (int c = 0; c < nr; ++c) {
                 const Candidate& cd = cand[c];
                 const int x = cd.k - kFirst;
-                if (cplx[x] != 0) {
+                if (cplx[x] == 1) {
                   scalarRay(cd);
                   continue;
                 }
