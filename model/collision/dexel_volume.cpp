@@ -1167,6 +1167,18 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
                 const bool body = bHi > bLo, cut = cLo <= cHi;
                 if (!body && !cut) continue;
                 const double u = u0 + (c0 + cd.k * stride + 0.5) * sp;
+                if (cplx[x] == 0) { // one segment, [kMlo, kMhi], inside [dLo, dHi] (pass 1)
+                  const double s0 = kMlo[cd.k], s1 = kMhi[cd.k];
+                  if (body) {
+                    const double l = std::max(s0, bLo), h = std::min(s1, bHi);
+                    if (h > l) emit(u, s0, s1, l, h, true);
+                  }
+                  if (cut) {
+                    const double l = std::max(s0, cLo), h = std::min(s1, cHi);
+                    if (h > l) emit(u, s0, s1, l, h, false);
+                  }
+                  continue;
+                }
                 for (uint32_t s = 0; s < cd.count; ++s) {
                   const double s0 = cd.sg[s].t0, s1 = cd.sg[s].t1;
                   if (s1 < dLo) continue;
