@@ -940,9 +940,9 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
       for (int c0 = ia; c0 <= ib; c0 += kChunk * stride) {
         const int n = std::min(kChunk, (ib - c0) / stride + 1);
         int nr = 0;
-        std::fill(kMlo, kMlo + n + kMaxLanes, kInf); // past n: the kernels' last vector reads it
-        std::fill(kMhi, kMhi + n + kMaxLanes, -kInf);
-        std::fill(kCplx, kCplx + n + kMaxLanes, 0.0);
+        // Every ray of the chunk gets its material's extent (+inf, -inf where it is no
+        // candidate), and the vectors past n read no-candidates too.
+        for (int k = n; k < n + kMaxLanes; ++k) kMlo[k] = kInf, kMhi[k] = -kInf, kCplx[k] = 0;
         for (int k = 0; k < n;) {
           const int i = c0 + k * stride;
           // The chunk's rays in this tile: up to the first multiple of stride in the next one.
@@ -952,19 +952,24 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
               stride == 1 ? std::min(n, tileEnd - c0) : std::min(n, ((tileEnd + stride - 1) / stride * stride - c0) / stride);
           const DexelSegment& tile = tileRow[i / kTile];
           if (!(double(tile.t1) >= dLo && double(tile.t0) <= dHi)) { // no material near the tool in this tile
-            k = kEnd;
+            for (; k < kEnd; ++k) kMlo[k] = kInf, kMhi[k] = -kInf, kCplx[k] = 0;
             continue;
           }
           for (; k < kEnd; ++k) {
             const Ray& r = rowRays[c0 + k * stride];
-            if (r.count == 0) continue;
-            const DexelSegment* sg = pool + r.first;
-            const double mlo = sg[0].t0, mhi = sg[r.count - 1].t1;
-            if (mhi < dLo || mlo > dHi) continue;
+            double mlo = kInf, mhi = -kInf;
+            if (r.count > 0) {
+              const DexelSegment* sg = pool + r.first;
+              const double lo0 = sg[0].t0, hi1 = sg[r.count - 1].t1;
+              if (!(hi1 < dLo || lo0 > dHi)) {
+                mlo = lo0;
+                mhi = hi1;
+                cand[nr++] = Candidate{sg, r.count, k};
+              }
+            }
             kMlo[k] = mlo;
             kMhi[k] = mhi;
             kCplx[k] = r.count > 1 ? 2.0 : 0.0;
-            cand[nr++] = Candidate{sg, r.count, k};
           }
         }
         res.raysVisited += size_t(nr);
