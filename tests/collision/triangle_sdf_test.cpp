@@ -1,7 +1,8 @@
 // The frustum-triangle signed distance (triangleSdf) against a nested golden-section search of
 // the frustum's sdf over the triangle: penetration depths (the root finder over shrunk frusta)
-// and separated distances, for cylinders and both cone directions, with triangles across the
-// caps (where the depth is set by a cap and the shrunk frustum's slab) and through the side.
+// and separated distances, without and with a cutoff (exact above it, at least the cutoff below
+// it), for cylinders and both cone directions, with triangles across the caps (where the depth
+// is set by a cap and the shrunk frustum's slab) and through the side.
 #include "brute_force.h"
 #include "model/collision/frustum_geometry.h"
 #include <gtest/gtest.h>
@@ -59,6 +60,10 @@ TEST(TriangleSdf, DepthAndDistanceAgreeWithNestedSearch) {
       ASSERT_NEAR(s.value, ref, 1e-7) << "triangle " << i;
       // The witness pair realises the value.
       EXPECT_NEAR(geom::frustumSdf(f, s.pointOnTri), s.value, 1e-7) << "triangle " << i;
+      // A cutoff above the minimum leaves it exact; below it, the value only stays at or above
+      // the cutoff.
+      EXPECT_NEAR(geom::triangleSdf(f, v[0], v[1], v[2], ref + 0.05).value, ref, 1e-7) << "triangle " << i;
+      EXPECT_GE(geom::triangleSdf(f, v[0], v[1], v[2], ref - 0.05).value, ref - 0.05 - 1e-7) << "triangle " << i;
       if (ref < 0) {
         ++inside;
         capped += kind != 0;
