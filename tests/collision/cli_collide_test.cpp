@@ -4,6 +4,7 @@
 #include "model/geom/shapes.h"
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <map>
 #include <cstdio>
 #include <set>
 #include <sstream>
@@ -152,9 +153,87 @@ TEST(CliBenchCollision, ProfileListsTheSlowestMarkings) {
       EXPECT_GT(nodes, 0u) << line;
       EXPECT_GT(alone, 0) << line;
       ++rows;
+    } else {
+      inTable = false; // the table ends at its first other line (the exact and gouge tables follow)
     }
   }
   EXPECT_EQ(passes, 3) << r.err;
   EXPECT_TRUE(floor) << r.err;
   EXPECT_EQ(rows, 5) << r.err; // the slowest 1%, at least 5
+}
+
+TEST(CliBenchCollision, ProfileListsTheExactAndGougeTails) {
+  const RunResult r = runHapticam(std::string("bench collision gen:mould:3000 --tool ") + kTool +
+                                  " --postures 300 --brute 0 --no-fcl --profile");
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::istringstream in(r.err);
+  std::string line, kind;
+  std::map<std::string, int> rows, bestOf3;
+  while (std::getline(in, line)) {
+    char name[32] = {};
+    double median = 0, p99 = 0, max = 0;
+    if (std::sscanf(line.c_str(), "%31s best of 3 per posture: median %lf p99 %lf max %lf", name, &median, &p99, &max) ==
+        4) {
+      EXPECT_LE(median, p99) << line;
+      EXPECT_LE(p99, max) << line;
+      EXPECT_NE(line.find("floor"), std::string::npos) << line;
+      ++bestOf3[name];
+      continue;
+    }
+    if (std::sscanf(line.c_str(), "%31s profile: median over all postures:", name) == 1 &&
+        line.find(" triangles; minor faults") != std::string::npos) {
+      kind = name;
+      continue;
+    }
+    if (line.find("rerun_min") != std::string::npos) continue; // the table's header
+    size_t posture = 0;
+    double us = 0, rerun = 0;
+    long faults = 0, rerunFaults = 0;
+    unsigned nodes = 0, tris = 0;
+    if (!kind.empty() && std::sscanf(line.c_str(), "%zu %lf %lf %ld %ld %u %u", &posture, &us, &rerun, &faults,
+                                     &rerunFaults, &nodes, &tris) == 7) {
+      EXPECT_LT(posture, 300u) << line;
+      EXPECT_GT(rerun, 0) << line;
+      EXPECT_GT(nodes, 0u) << line; // every query bounds the root at least
+      ++rows[kind];
+    } else {
+      kind.clear();
+    }
+  }
+  for (const char* k : {"exact_bool", "exact_distance", "gouge"}) {
+    EXPECT_EQ(bestOf3[k], 1) << k << "\n" << r.err;
+    EXPECT_EQ(rows[k], 5) << k << "\n" << r.err; // 1% of 300, at least 5
+  }
+}
+
+TEST(CliBenchCollision, SeedAndScale) {
+  const std::string base = std::string("bench collision gen:mould:3000 --tool ") + kTool + " --postures 200 --brute 0 --no-fcl --json";
+  auto collisions = [&](const std::string& extra) {
+    const RunResult r = runHapticam(base + extra);
+    EXPECT_EQ(r.code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    return j["exact_collisions"].get<long>() * 100000 + j["marked_triangles"].get<long>();
+  };
+  // The default seed is the one the bench always used; another seed draws other postures.
+  EXPECT_EQ(collisions(""), collisions(" --seed 20261215"));
+  EXPECT_NE(collisions(""), collisions(" --seed 1"));
+  const RunResult neg = runHapticam(base + " --seed -1");
+  EXPECT_EQ(neg.code, 2);
+  EXPECT_NE(neg.err.find("--seed"), std::string::npos) << neg.err;
+  // --scale converts a part file's units; a generated part has none to convert.
+  const RunResult gen = runHapticam(base + " --scale 25.4");
+  EXPECT_EQ(gen.code, 2);
+  EXPECT_NE(gen.err.find("--scale"), std::string::npos) << gen.err;
+  const RunResult zero = runHapticam(base + " --scale 0");
+  EXPECT_EQ(zero.code, 2);
+  EXPECT_NE(zero.err.find("--scale"), std::string::npos) << zero.err;
+  // The inch mould cavity at its size in mm: the tool meets it differently than at 4 mm wide.
+  const std::string cav = std::string("bench collision ") + dataPart("ocl_ktoolcav.stl") + " --tool " + kTool +
+                          " --postures 200 --brute 0 --no-fcl --json";
+  const RunResult inch = runHapticam(cav), mm = runHapticam(cav + " --scale 25.4");
+  ASSERT_EQ(inch.code, 0) << inch.err;
+  ASSERT_EQ(mm.code, 0) << mm.err;
+  const auto ji = nlohmann::json::parse(inch.out), jm = nlohmann::json::parse(mm.out);
+  EXPECT_EQ(ji["triangles"], jm["triangles"]);
+  EXPECT_NE(ji["exact_collisions"], jm["exact_collisions"]);
 }
