@@ -879,7 +879,7 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
   double rbL[kChunk + kMaxLanes], rbH[kChunk + kMaxLanes], rcL[kChunk + kMaxLanes], rcH[kChunk + kMaxLanes];
   // The hits of the chunk's simple rays per portion, for the vector sums (SumSink), and the
   // candidates that go the scalar way.
-  constexpr int kMaxEntries = 4 * kChunk;
+  constexpr int kMaxEntries = 2 * kChunk;
   struct HitList {
     double u[kMaxEntries + kMaxLanes], tm[kMaxEntries + kMaxLanes], dz[kMaxEntries + kMaxLanes],
         delta[kMaxEntries + kMaxLanes];

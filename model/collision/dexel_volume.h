@@ -36,11 +36,13 @@
 // capsule (the projected axis segment grown by its radius, in closed form), kept only where a
 // tile of 8 x 8 rays has material along the piece's extent; each ray in range with material
 // along the tool's extent then gets the piece's chord in closed form (a quadratic for cylinders,
-// cones and the ball; the bull-nose torus by a 1D search), for up to 64 rays of a row at once
+// cones and the ball; the bull-nose torus by a 1D search), for up to 128 rays of a row at once
 // (cylinders, cones not seen along their axis and the ball a vector of rays per instruction,
-// DexelKernel; the same chords bit for bit), and is merged with the ray's segments. The cost is
-// about one chord per ray in the tool's shadow near material (not per ray of a bounding box). The query is const, allocates nothing, and writes at most
-// `capacity` hits (truncated reports the rest). interferenceSums() walks the same elements and
+// DexelKernel; the same chords bit for bit), and is merged with the ray's segments (rays with
+// at most one body element in vectors too). The cost is about one chord per ray in the tool's
+// shadow near material (not per ray of a bounding box). The query is const, allocates nothing
+// (its buffers, about 70 KB, live on the calling thread's stack), and writes at most `capacity`
+// hits (truncated reports the rest). interferenceSums() walks the same elements and
 // accumulates the force model's sums instead of a list (DexelForceSums).
 //
 // Removal (removeSweep()): the material swept by the cutting portion between two postures.
