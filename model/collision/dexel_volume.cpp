@@ -877,8 +877,8 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
   double kCplx[kChunk + kMaxLanes];
   // Per ray of the span kFirst..kLast: its body element and cutter chord (the vector path).
   double rbL[kChunk + kMaxLanes], rbH[kChunk + kMaxLanes], rcL[kChunk + kMaxLanes], rcH[kChunk + kMaxLanes];
-  // The hits of the chunk's simple rays per portion, for the vector sums (SumSink), and the
-  // candidates that go the scalar way.
+  // The hits of the chunk's rays of several segments per portion, for the vector sums
+  // (SumSink), and the candidates that go the scalar way.
   constexpr int kMaxEntries = 2 * kChunk;
   struct HitList {
     double u[kMaxEntries + kMaxLanes], tm[kMaxEntries + kMaxLanes], dz[kMaxEntries + kMaxLanes],
