@@ -559,6 +559,22 @@ namespace {
 // Body chords closer than this along a ray are merged into one element [mm].
 constexpr double kMergeGap = 1e-9;
 
+// Calls f(portion, l, h) for the parts of the material segment [s0, s1] inside a ray's body
+// element [bLo, bHi] (portion 0, when body) and cutter chord [cLo, cHi] (portion 1, when cut),
+// where they are not empty: body first, as every path lists them.
+template <class F>
+[[gnu::always_inline]] inline void segmentOverlaps(double s0, double s1, bool body, double bLo, double bHi, bool cut,
+                                                   double cLo, double cHi, F&& f) {
+  if (body) {
+    const double l = std::max(s0, bLo), h = std::min(s1, bHi);
+    if (h > l) f(0, l, h);
+  }
+  if (cut) {
+    const double l = std::max(s0, cLo), h = std::min(s1, cHi);
+    if (h > l) f(1, l, h);
+  }
+}
+
 // A tool piece as the rays of one family see it: its base and axis in the family frame (u, v
 // across the rays, t along them; a ray is the line (u, v, t) with t free), for chords in
 // closed form, and the shadow of its bounding capsule on the ray plane for the row ranges.
@@ -1071,6 +1087,18 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
               SumSink::Portion* portions[2] = {&sink.holder, &sink.cutter};
               const double* elemLo[2] = {rbL, rcL};
               const double* elemHi[2] = {rbH, rcH};
+              // Adds a vector kernel's sums (acc: W, P, S, R, depth, hits) and its hits to portion pt.
+              auto foldSums = [&](SumSink::Portion& po, int pt, const double* acc, size_t found, double depthMax) {
+                po.W += acc[0];
+                po.P += Vec3(acc[1], acc[2], acc[3]);
+                po.S += acc[4];
+                po.R += Vec3(acc[5], acc[6], acc[7]);
+                po.depth += acc[8];
+                po.hits += size_t(acc[9]);
+                res.found += found;
+                if (pt == 0) res.bodyHit = true, res.bodyDepthMax = std::max(res.bodyDepthMax, depthMax);
+                else res.cutterHit = true, res.cutterDepthMax = std::max(res.cutterDepthMax, depthMax);
+              };
               for (int pt = 0; pt < 2; ++pt) {
                 SumSink::Portion& po = *portions[pt];
                 double acc[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
@@ -1088,15 +1116,7 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
                   chords_sse2::accumulateRays<D>(kMlo + kFirst, kMhi + kFirst, elemLo[pt], elemHi[pt], cplx, u0, sp, i0,
                                                  stride, v, C, span, acc, found, depthMax);
                 if (found == 0) continue;
-                po.W += acc[0];
-                po.P += Vec3(acc[1], acc[2], acc[3]);
-                po.S += acc[4];
-                po.R += Vec3(acc[5], acc[6], acc[7]);
-                po.depth += acc[8];
-                po.hits += size_t(acc[9]);
-                res.found += found;
-                if (pt == 0) res.bodyHit = true, res.bodyDepthMax = std::max(res.bodyDepthMax, depthMax);
-                else res.cutterHit = true, res.cutterDepthMax = std::max(res.cutterDepthMax, depthMax);
+                foldSums(po, pt, acc, found, depthMax);
               }
               int nh[2] = {0, 0}, nx = 0;
               double dMax[2] = {0, 0};
@@ -1126,14 +1146,8 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
                   const double s0 = cd.sg[s].t0, s1 = cd.sg[s].t1;
                   if (s1 < dLo) continue;
                   if (s0 > dHi) break;
-                  if (body) {
-                    const double l = std::max(s0, bLo), h = std::min(s1, bHi);
-                    if (h > l) add(0, s0, s1, l, h);
-                  }
-                  if (cut) {
-                    const double l = std::max(s0, cLo), h = std::min(s1, cHi);
-                    if (h > l) add(1, s0, s1, l, h);
-                  }
+                  segmentOverlaps(s0, s1, body, bLo, bHi, cut, cLo, cHi,
+                                  [&](int pt, double l, double h) { add(pt, s0, s1, l, h); });
                 }
               }
               for (int pt = 0; pt < 2; ++pt) {
@@ -1149,15 +1163,7 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
                   chords_avx2::accumulateHits<D>(hl.u, hl.tm, hl.dz, hl.delta, v, C, nh[pt], acc);
                 else
                   chords_sse2::accumulateHits<D>(hl.u, hl.tm, hl.dz, hl.delta, v, C, nh[pt], acc);
-                po.W += acc[0];
-                po.P += Vec3(acc[1], acc[2], acc[3]);
-                po.S += acc[4];
-                po.R += Vec3(acc[5], acc[6], acc[7]);
-                po.depth += acc[8];
-                po.hits += size_t(acc[9]);
-                res.found += size_t(nh[pt]);
-                if (pt == 0) res.bodyHit = true, res.bodyDepthMax = std::max(res.bodyDepthMax, dMax[0]);
-                else res.cutterHit = true, res.cutterDepthMax = std::max(res.cutterDepthMax, dMax[1]);
+                foldSums(po, pt, acc, size_t(nh[pt]), dMax[pt]);
               }
               for (int c = 0; c < nx; ++c) scalarRay(cand[xray[c]]);
             } else {
@@ -1174,28 +1180,16 @@ Sink DexelVolume::interferenceImpl(const Tool& tool, const Vec3& ref, const Vec3
                 const double u = u0 + (c0 + cd.k * stride + 0.5) * sp;
                 if (cplx[x] == 0) { // one segment, [kMlo, kMhi], inside [dLo, dHi] (pass 1)
                   const double s0 = kMlo[cd.k], s1 = kMhi[cd.k];
-                  if (body) {
-                    const double l = std::max(s0, bLo), h = std::min(s1, bHi);
-                    if (h > l) emit(u, s0, s1, l, h, true);
-                  }
-                  if (cut) {
-                    const double l = std::max(s0, cLo), h = std::min(s1, cHi);
-                    if (h > l) emit(u, s0, s1, l, h, false);
-                  }
+                  segmentOverlaps(s0, s1, body, bLo, bHi, cut, cLo, cHi,
+                                  [&](int pt, double l, double h) { emit(u, s0, s1, l, h, pt == 0); });
                   continue;
                 }
                 for (uint32_t s = 0; s < cd.count; ++s) {
                   const double s0 = cd.sg[s].t0, s1 = cd.sg[s].t1;
                   if (s1 < dLo) continue;
                   if (s0 > dHi) break;
-                  if (body) {
-                    const double l = std::max(s0, bLo), h = std::min(s1, bHi);
-                    if (h > l) emit(u, s0, s1, l, h, true);
-                  }
-                  if (cut) {
-                    const double l = std::max(s0, cLo), h = std::min(s1, cHi);
-                    if (h > l) emit(u, s0, s1, l, h, false);
-                  }
+                  segmentOverlaps(s0, s1, body, bLo, bHi, cut, cLo, cHi,
+                                  [&](int pt, double l, double h) { emit(u, s0, s1, l, h, pt == 0); });
                 }
               }
             }
